@@ -1,0 +1,1 @@
+//! strutt-floquet (under construction).

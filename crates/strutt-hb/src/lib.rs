@@ -1,0 +1,1 @@
+//! strutt-hb (under construction).

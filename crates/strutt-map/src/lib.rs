@@ -1,0 +1,1 @@
+//! strutt-map (under construction).

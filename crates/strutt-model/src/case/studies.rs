@@ -1,0 +1,407 @@
+//! Study options as written in case files. Every key is optional; the defaults are
+//! documented on each field and in `reports/cases/README.md`.
+
+use crate::error::{ModelError, check};
+use serde::{Deserialize, Deserializer, Serialize};
+
+/// An inclusive grid axis `min:max:n` (n points, endpoints included). In TOML either the
+/// string `"0.2:4:200"` or a table `{ min = 0.2, max = 4, n = 200 }`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Axis {
+    /// First value.
+    pub min: f64,
+    /// Last value.
+    pub max: f64,
+    /// Number of points (≥ 1; with 1 point, min = max).
+    pub n: usize,
+}
+
+impl Axis {
+    /// Parse `MIN:MAX:N`.
+    pub fn parse(s: &str) -> Result<Axis, String> {
+        let parts: Vec<&str> = s.split(':').collect();
+        if parts.len() != 3 {
+            return Err(format!("`{s}`: expected MIN:MAX:N, e.g. 0.2:4:200"));
+        }
+        let min: f64 = parts[0]
+            .trim()
+            .parse()
+            .map_err(|_| format!("`{s}`: MIN `{}` is not a number", parts[0]))?;
+        let max: f64 = parts[1]
+            .trim()
+            .parse()
+            .map_err(|_| format!("`{s}`: MAX `{}` is not a number", parts[1]))?;
+        let n: usize = parts[2]
+            .trim()
+            .parse()
+            .map_err(|_| format!("`{s}`: N `{}` is not a positive integer", parts[2]))?;
+        Ok(Axis { min, max, n })
+    }
+    /// Validate: finite, n ≥ 1, min < max when n > 1 (min = max when n = 1).
+    pub fn validate(&self, field: &str) -> Result<(), ModelError> {
+        check::finite(&format!("{field}.min"), self.min)?;
+        check::finite(&format!("{field}.max"), self.max)?;
+        if self.n == 0 {
+            return Err(ModelError::range(
+                format!("{field}.n"),
+                0.0,
+                "≥ 1 (the grid would be empty)",
+            ));
+        }
+        if self.n > 1 && self.min >= self.max {
+            return Err(ModelError::OutOfRange {
+                field: field.into(),
+                value: format!("{}:{}:{}", self.min, self.max, self.n),
+                allowed: "MIN < MAX (an increasing range)".into(),
+            });
+        }
+        if self.n == 1 && self.min != self.max {
+            return Err(ModelError::OutOfRange {
+                field: field.into(),
+                value: format!("{}:{}:{}", self.min, self.max, self.n),
+                allowed: "MIN = MAX when N = 1".into(),
+            });
+        }
+        Ok(())
+    }
+    /// The i-th value, `min + i (max − min) / (n − 1)`, exact at both ends.
+    #[inline]
+    pub fn value(&self, i: usize) -> f64 {
+        if self.n == 1 {
+            self.min
+        } else if i + 1 == self.n {
+            self.max
+        } else {
+            self.min + (self.max - self.min) * (i as f64) / ((self.n - 1) as f64)
+        }
+    }
+    /// All values.
+    pub fn values(&self) -> Vec<f64> {
+        (0..self.n).map(|i| self.value(i)).collect()
+    }
+}
+
+impl std::str::FromStr for Axis {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Axis::parse(s)
+    }
+}
+
+impl<'de> Deserialize<'de> for Axis {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        #[derive(Deserialize)]
+        #[serde(deny_unknown_fields)]
+        struct T {
+            min: f64,
+            max: f64,
+            n: usize,
+        }
+        #[derive(Deserialize)]
+        #[serde(untagged)]
+        enum Raw {
+            S(String),
+            T(T),
+        }
+        match Raw::deserialize(d).map_err(|_| {
+            serde::de::Error::custom("expected a grid axis: \"MIN:MAX:N\" or { min, max, n }")
+        })? {
+            Raw::S(s) => Axis::parse(&s).map_err(serde::de::Error::custom),
+            Raw::T(t) => Ok(Axis {
+                min: t.min,
+                max: t.max,
+                n: t.n,
+            }),
+        }
+    }
+}
+
+/// `[simulate]`: time-domain simulation.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimulateStudy {
+    /// End time τ_end (default: long enough to settle, see `strutt simulate --help`).
+    pub tau_end: Option<f64>,
+    /// Fixed RK4 step (default: from the natural and excitation periods).
+    pub step: Option<f64>,
+    /// Initial state [x0, x0'] (default at rest, [0, 0]).
+    pub initial: Option<[f64; 2]>,
+    /// Settling threshold as a fraction of the steady peak-to-peak (default 0.02).
+    pub settle_fraction: Option<f64>,
+}
+
+impl SimulateStudy {
+    /// Validate.
+    pub fn validate(&self) -> Result<(), ModelError> {
+        if let Some(t) = self.tau_end {
+            check::positive("simulate.tau_end", t)?;
+        }
+        if let Some(h) = self.step {
+            check::positive("simulate.step", h)?;
+        }
+        if let Some([a, b]) = self.initial {
+            check::finite("simulate.initial[0]", a)?;
+            check::finite("simulate.initial[1]", b)?;
+        }
+        if let Some(f) = self.settle_fraction {
+            check::in_open("simulate.settle_fraction", f, 0.0, 1.0)?;
+        }
+        Ok(())
+    }
+}
+
+/// `[floquet]`: stability at the operating point.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FloquetStudy {
+    /// Relative accuracy target for the multipliers (default 1e-10).
+    pub tolerance: Option<f64>,
+}
+
+impl FloquetStudy {
+    /// Validate.
+    pub fn validate(&self) -> Result<(), ModelError> {
+        if let Some(t) = self.tolerance {
+            check::in_open("floquet.tolerance", t, 0.0, 1.0)?;
+        }
+        Ok(())
+    }
+}
+
+/// `[map]`: stability map over two parameters.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MapStudy {
+    /// Ω axis (default 0.2:4:400).
+    pub omega: Option<Axis>,
+    /// κ axis (default 0:1:200); give this or `zeta`.
+    pub kappa: Option<Axis>,
+    /// ζ axis (for an Ω × ζ map).
+    pub zeta: Option<Axis>,
+}
+
+impl MapStudy {
+    /// Validate.
+    pub fn validate(&self) -> Result<(), ModelError> {
+        if let Some(a) = &self.omega {
+            a.validate("map.omega")?;
+            check::positive("map.omega.min", a.min)?;
+        }
+        if let Some(a) = &self.kappa {
+            a.validate("map.kappa")?;
+            if a.min < 0.0 || a.max >= 1.0 {
+                return Err(ModelError::OutOfRange {
+                    field: "map.kappa".into(),
+                    value: format!("{}:{}:{}", a.min, a.max, a.n),
+                    allowed: "within [0, 1)".into(),
+                });
+            }
+        }
+        if let Some(a) = &self.zeta {
+            a.validate("map.zeta")?;
+            check::non_negative("map.zeta.min", a.min)?;
+        }
+        if self.kappa.is_some() && self.zeta.is_some() {
+            return Err(ModelError::Conflict {
+                field: "map second axis".into(),
+                first: "map.kappa".into(),
+                second: "map.zeta".into(),
+            });
+        }
+        Ok(())
+    }
+}
+
+/// `[frc]`: periodic response and frequency-response curve.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FrcStudy {
+    /// Lower end of the Ω range.
+    pub omega_min: Option<f64>,
+    /// Upper end of the Ω range.
+    pub omega_max: Option<f64>,
+    /// Number of harmonics H (default: automatic from the residual tolerance).
+    pub harmonics: Option<usize>,
+}
+
+impl FrcStudy {
+    /// Validate.
+    pub fn validate(&self) -> Result<(), ModelError> {
+        if let Some(w) = self.omega_min {
+            check::positive("frc.omega_min", w)?;
+        }
+        if let Some(w) = self.omega_max {
+            check::positive("frc.omega_max", w)?;
+        }
+        if let (Some(a), Some(b)) = (self.omega_min, self.omega_max)
+            && a >= b
+        {
+            return Err(ModelError::range(
+                "frc.omega_max",
+                b,
+                format!("> frc.omega_min = {a}"),
+            ));
+        }
+        if self.harmonics == Some(0) {
+            return Err(ModelError::range("frc.harmonics", 0.0, "≥ 1"));
+        }
+        Ok(())
+    }
+}
+
+/// `[sweep]`: time-domain frequency sweeps and bifurcation diagrams.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SweepStudy {
+    /// Ω axis of the sweep.
+    pub omega: Option<Axis>,
+    /// Transient periods discarded per point (default 200).
+    pub transient_periods: Option<usize>,
+    /// Recorded periods per point (default 64).
+    pub record_periods: Option<usize>,
+}
+
+impl SweepStudy {
+    /// Validate.
+    pub fn validate(&self) -> Result<(), ModelError> {
+        if let Some(a) = &self.omega {
+            a.validate("sweep.omega")?;
+            check::positive("sweep.omega.min", a.min)?;
+        }
+        if self.record_periods == Some(0) {
+            return Err(ModelError::range("sweep.record_periods", 0.0, "≥ 1"));
+        }
+        Ok(())
+    }
+}
+
+/// `[margin]`: parametric-resonance margin check.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MarginStudy {
+    /// Operating pinion speed range [min, max] (rpm); needs `[gear]`.
+    pub rpm_range: Option<[f64; 2]>,
+    /// Operating Ω range [min, max] (alternative to `rpm_range`).
+    pub omega_range: Option<[f64; 2]>,
+    /// Required minimum stability margin 1 − ρ over the range (default 0.05).
+    pub min_margin: Option<f64>,
+    /// Required relative distance in Ω to the nearest tongue (default 0.1 = 10 %).
+    pub min_omega_distance: Option<f64>,
+    /// Required headroom in κ before a tongue opens (default 0.1).
+    pub min_kappa_headroom: Option<f64>,
+}
+
+impl MarginStudy {
+    /// Validate.
+    pub fn validate(&self) -> Result<(), ModelError> {
+        for (name, r) in [
+            ("margin.rpm_range", self.rpm_range),
+            ("margin.omega_range", self.omega_range),
+        ] {
+            if let Some([a, b]) = r {
+                check::positive(&format!("{name}[0]"), a)?;
+                check::positive(&format!("{name}[1]"), b)?;
+                if a > b {
+                    return Err(ModelError::range(
+                        format!("{name}[1]"),
+                        b,
+                        format!("≥ {name}[0] = {a}"),
+                    ));
+                }
+            }
+        }
+        if self.rpm_range.is_some() && self.omega_range.is_some() {
+            return Err(ModelError::Conflict {
+                field: "operating range".into(),
+                first: "margin.rpm_range".into(),
+                second: "margin.omega_range".into(),
+            });
+        }
+        if let Some(m) = self.min_margin {
+            check::in_open("margin.min_margin", m, 0.0, 1.0)?;
+        }
+        if let Some(m) = self.min_omega_distance {
+            check::non_negative("margin.min_omega_distance", m)?;
+        }
+        if let Some(m) = self.min_kappa_headroom {
+            check::non_negative("margin.min_kappa_headroom", m)?;
+        }
+        Ok(())
+    }
+}
+
+/// `[report]`: design report.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReportStudy {
+    /// Damping ratios of the parametric study (default [0.02, 0.05, 0.10, 0.15]).
+    pub zeta_values: Option<Vec<f64>>,
+    /// Stiffness variations of the parametric study (default [0, 0.05, 0.2, 0.4]).
+    pub kappa_values: Option<Vec<f64>>,
+    /// Backlash half-width b̄ of the conventional pair compared with the drive.
+    pub backlash: Option<f64>,
+}
+
+impl ReportStudy {
+    /// Validate.
+    pub fn validate(&self) -> Result<(), ModelError> {
+        for (i, z) in self.zeta_values.iter().flatten().enumerate() {
+            check::non_negative(&format!("report.zeta_values[{i}]"), *z)?;
+        }
+        for (i, k) in self.kappa_values.iter().flatten().enumerate() {
+            check::non_negative(&format!("report.kappa_values[{i}]"), *k)?;
+            if *k >= 1.0 {
+                return Err(ModelError::range(
+                    format!("report.kappa_values[{i}]"),
+                    *k,
+                    "in [0, 1)",
+                ));
+            }
+        }
+        if let Some(b) = self.backlash {
+            check::positive("report.backlash", b)?;
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    #[test]
+    fn axis_parse_and_validate() {
+        let a = Axis::parse("0.2:4:200").unwrap();
+        assert_eq!(a.value(0), 0.2);
+        assert_eq!(a.value(199), 4.0);
+        assert!(Axis::parse("1:2").is_err());
+        assert!(
+            Axis {
+                min: 2.0,
+                max: 1.0,
+                n: 5
+            }
+            .validate("map.omega")
+            .unwrap_err()
+            .to_string()
+            .contains("map.omega")
+        );
+        assert!(
+            Axis {
+                min: 0.0,
+                max: 1.0,
+                n: 0
+            }
+            .validate("m")
+            .is_err()
+        );
+        assert!(
+            Axis {
+                min: f64::NAN,
+                max: 1.0,
+                n: 3
+            }
+            .validate("m")
+            .is_err()
+        );
+    }
+}

@@ -1,0 +1,172 @@
+//! N-dimensional system traits. Everything writes into caller buffers; fixed-size arrays
+//! keep the hot loops allocation-free. The single-mesh gear model is `N = 2`; the
+//! dual-pinion drive (two meshes) will be `N = 4` with the same traits.
+
+use crate::backlash::Backlash;
+use crate::params::Params;
+
+/// A periodically forced first-order system y' = F(τ, y) with period T.
+pub trait System<const N: usize> {
+    /// Period T of the explicit time dependence.
+    fn period(&self) -> f64;
+    /// State derivative F(τ, y), written into `dy`.
+    fn rhs(&self, tau: f64, y: &[f64; N], dy: &mut [f64; N]);
+    /// Jacobian ∂F/∂y at (τ, y), written row-major into `jac`.
+    fn jacobian(&self, tau: f64, y: &[f64; N], jac: &mut [[f64; N]; N]);
+    /// Number of switching functions: surfaces where F is continuous but its derivative
+    /// jumps (the backlash kinks). Integrators locate their zeros to keep their order.
+    fn switch_count(&self) -> usize {
+        0
+    }
+    /// Value of switching function `i` at (τ, y); a sign change inside a step is a crossing.
+    fn switch_value(&self, _i: usize, _tau: f64, _y: &[f64; N]) -> f64 {
+        1.0
+    }
+}
+
+/// A linear periodic homogeneous system y' = A(τ) y.
+pub trait LinearPeriodic<const N: usize> {
+    /// Period T.
+    fn period(&self) -> f64;
+    /// State matrix A(τ), written row-major into `a`.
+    fn state_matrix(&self, tau: f64, a: &mut [[f64; N]; N]);
+    /// ∫₀ᵀ tr A(τ) dτ, so that det Φ(T) = exp(∫ tr A) (Liouville).
+    fn trace_integral(&self) -> f64;
+}
+
+/// The single-mesh gear model, y = (x, x'):
+/// x'' + 2ζx' + k(Ωτ) f(x) = F̄ + Σ η_n n² Ω² sin(nΩτ + ψ_n).
+#[derive(Debug, Clone)]
+pub struct GearMesh {
+    /// Parameters (validated by the caller).
+    pub params: Params,
+    backlash: Backlash,
+}
+
+impl GearMesh {
+    /// Wrap validated parameters.
+    pub fn new(params: Params) -> Self {
+        let backlash = params.backlash_fn();
+        GearMesh { params, backlash }
+    }
+    /// The nonlinearity.
+    pub fn backlash(&self) -> Backlash {
+        self.backlash
+    }
+    /// The homogeneous linear part (b = 0, no forcing): y' = A(τ) y.
+    pub fn homogeneous(&self) -> MeshLinear<'_> {
+        MeshLinear {
+            params: &self.params,
+        }
+    }
+}
+
+impl System<2> for GearMesh {
+    fn period(&self) -> f64 {
+        self.params.period()
+    }
+    #[inline]
+    fn rhs(&self, tau: f64, y: &[f64; 2], dy: &mut [f64; 2]) {
+        let p = &self.params;
+        let k = p.stiffness_at(tau);
+        dy[0] = y[1];
+        dy[1] = p.forcing_at(tau) - 2.0 * p.zeta * y[1] - k * self.backlash.f(y[0]);
+    }
+    #[inline]
+    fn jacobian(&self, tau: f64, y: &[f64; 2], jac: &mut [[f64; 2]; 2]) {
+        let p = &self.params;
+        jac[0] = [0.0, 1.0];
+        jac[1] = [-p.stiffness_at(tau) * self.backlash.df(y[0]), -2.0 * p.zeta];
+    }
+    fn switch_count(&self) -> usize {
+        if self.backlash.is_linear() { 0 } else { 2 }
+    }
+    #[inline]
+    fn switch_value(&self, i: usize, _tau: f64, y: &[f64; 2]) -> f64 {
+        if i == 0 {
+            y[0] - self.backlash.b
+        } else {
+            y[0] + self.backlash.b
+        }
+    }
+}
+
+/// The homogeneous linear mesh x'' + 2ζx' + k(Ωτ) x = 0 as y' = A(τ) y,
+/// A = [[0, 1], [−k(τ), −2ζ]].
+#[derive(Debug, Clone, Copy)]
+pub struct MeshLinear<'a> {
+    /// Parameters (forcing and backlash ignored).
+    pub params: &'a Params,
+}
+
+impl LinearPeriodic<2> for MeshLinear<'_> {
+    fn period(&self) -> f64 {
+        self.params.period()
+    }
+    #[inline]
+    fn state_matrix(&self, tau: f64, a: &mut [[f64; 2]; 2]) {
+        a[0] = [0.0, 1.0];
+        a[1] = [-self.params.stiffness_at(tau), -2.0 * self.params.zeta];
+    }
+    fn trace_integral(&self) -> f64 {
+        -2.0 * self.params.zeta * self.params.period()
+    }
+}
+
+/// Any linear periodic system seen as a `System` (for integrating it with the same
+/// integrators): y' = A(τ) y.
+#[derive(Debug, Clone, Copy)]
+pub struct AsSystem<L>(pub L);
+
+impl<const N: usize, L: LinearPeriodic<N>> System<N> for AsSystem<L> {
+    fn period(&self) -> f64 {
+        self.0.period()
+    }
+    #[inline]
+    fn rhs(&self, tau: f64, y: &[f64; N], dy: &mut [f64; N]) {
+        let mut a = [[0.0; N]; N];
+        self.0.state_matrix(tau, &mut a);
+        for i in 0..N {
+            let mut s = 0.0;
+            for j in 0..N {
+                s += a[i][j] * y[j];
+            }
+            dy[i] = s;
+        }
+    }
+    #[inline]
+    fn jacobian(&self, tau: f64, _y: &[f64; N], jac: &mut [[f64; N]; N]) {
+        self.0.state_matrix(tau, jac);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    #[test]
+    fn jacobian_matches_finite_difference() {
+        // Central differences with step 1e-6 on a quadratic-free (piecewise linear) field:
+        // exact up to rounding away from the kinks; tolerance 1e-7 covers rounding.
+        let mut p = Params::article_baseline();
+        p.backlash = 0.5;
+        let g = GearMesh::new(p);
+        for &(t, x, v) in &[(0.3, 2.0, 0.1), (1.7, 0.1, -0.3), (5.0, -3.0, 1.0)] {
+            let y = [x, v];
+            let mut jac = [[0.0; 2]; 2];
+            g.jacobian(t, &y, &mut jac);
+            for j in 0..2 {
+                let h = 1e-6;
+                let (mut yp, mut ym) = (y, y);
+                yp[j] += h;
+                ym[j] -= h;
+                let (mut fp, mut fm) = ([0.0; 2], [0.0; 2]);
+                g.rhs(t, &yp, &mut fp);
+                g.rhs(t, &ym, &mut fm);
+                for i in 0..2 {
+                    let fd = (fp[i] - fm[i]) / (2.0 * h);
+                    assert!((fd - jac[i][j]).abs() < 1e-7, "{i}{j} {fd} {}", jac[i][j]);
+                }
+            }
+        }
+    }
+}

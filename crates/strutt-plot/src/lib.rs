@@ -1,0 +1,1 @@
+//! strutt-plot (under construction).

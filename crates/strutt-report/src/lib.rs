@@ -1,0 +1,1 @@
+//! strutt-report (under construction).

@@ -1,0 +1,1 @@
+//! strutt-sim (under construction).
