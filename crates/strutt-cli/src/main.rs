@@ -1,1 +1,82 @@
-fn main() {}
+//! `strutt` — stability and vibration of gear drives, from one case file.
+//!
+//! The only crate of the workspace that prints or exits. Exit codes: 0 success, 1 a check
+//! failed (`check`, `margin`), 2 bad input (nothing written), 3 numerical failure or I/O.
+
+mod cmd;
+mod common;
+
+use clap::{Parser, Subcommand};
+use common::CliError;
+use std::process::ExitCode;
+
+/// strutt: tells a gear-drive designer whether a drive vibrates stably, and how much.
+///
+/// The model is the non-dimensional mesh equation of the dynamic transmission error
+///
+///   x'' + 2ζx' + k(Ωτ) f(x) = F̄ + Σ η_n n² Ω² sin(nΩτ + ψ_n),
+///
+/// k = 1 + Σ κ_j cos(jΩτ + φ_j) (or the rectangular wave of a spur mesh), f(x) = x for the
+/// pre-loaded zero-backlash drive and a dead zone of half-width b for a conventional pair.
+/// Every command reads a case file (see reports/cases/README.md) and/or flags such as
+/// --zeta, --kappa, --omega; flags override the case. Exit codes: 0 ok, 1 a check failed,
+/// 2 bad input (nothing is written), 3 numerical failure or I/O error.
+#[derive(Debug, Parser)]
+#[command(name = "strutt", version, about, long_about, max_term_width = 100)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Show a case's parameters and the physical ↔ non-dimensional conversion.
+    Params(cmd::params::Args),
+    /// Time history by classic RK4: transient, steady state, metrics and plots.
+    Simulate(cmd::simulate::Args),
+    /// Floquet multipliers, verdict and margin at one operating point.
+    Floquet(cmd::floquet::Args),
+    /// Stability map over two parameters (default Ω × κ) with traced tongue boundaries.
+    Map(cmd::map::Args),
+    /// Periodic steady-state response at one operating point (harmonic balance).
+    Response(cmd::response::Args),
+    /// Frequency-response curve by pseudo-arclength continuation.
+    Frc(cmd::frc::Args),
+    /// Time-domain up/down frequency sweeps (jumps, hysteresis).
+    Sweep(cmd::sweep::Args),
+    /// Bifurcation diagram: Poincaré samples of x against Ω.
+    Bifurcation(cmd::bifurcation::Args),
+    /// Cross-check the Floquet, harmonic-balance and RK4 solvers against each other.
+    Check(cmd::check::Args),
+    /// Parametric-resonance margin check over the operating speed range.
+    Margin(cmd::margin::Args),
+    /// Design report (Markdown, HTML, figures, results.json).
+    Report(cmd::report::Args),
+    /// Merge the shards of a sharded stability map.
+    Merge(cmd::merge::Args),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result: Result<u8, CliError> = match cli.command {
+        Command::Params(a) => cmd::params::run(a),
+        Command::Simulate(a) => cmd::simulate::run(a),
+        Command::Floquet(a) => cmd::floquet::run(a),
+        Command::Map(a) => cmd::map::run(a),
+        Command::Response(a) => cmd::response::run(a),
+        Command::Frc(a) => cmd::frc::run(a),
+        Command::Sweep(a) => cmd::sweep::run(a),
+        Command::Bifurcation(a) => cmd::bifurcation::run(a),
+        Command::Check(a) => cmd::check::run(a),
+        Command::Margin(a) => cmd::margin::run(a),
+        Command::Report(a) => cmd::report::run(a),
+        Command::Merge(a) => cmd::merge::run(a),
+    };
+    match result {
+        Ok(code) => ExitCode::from(code),
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(e.exit_code())
+        }
+    }
+}

@@ -186,7 +186,7 @@ impl MeshStiffness {
         else {
             return None;
         };
-        let (kd, ks) = rect_levels(*contact_ratio, *stiffness_ratio);
+        let (kd, _) = rect_levels(*contact_ratio, *stiffness_ratio);
         let two_pi = 2.0 * PI;
         let half = PI * (contact_ratio - 1.0);
         if half >= PI {

@@ -1,0 +1,13 @@
+//! One module per subcommand: typed arguments → library calls → printed/written results.
+pub mod bifurcation;
+pub mod check;
+pub mod floquet;
+pub mod frc;
+pub mod map;
+pub mod margin;
+pub mod merge;
+pub mod params;
+pub mod report;
+pub mod response;
+pub mod simulate;
+pub mod sweep;
