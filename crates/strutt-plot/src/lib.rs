@@ -1,1 +1,173 @@
-//! strutt-plot (under construction).
+//! # strutt-plot
+//!
+//! The chart layer of strutt: plain, serializable chart descriptions ([`Chart`]) rendered to
+//! SVG and PNG with plotters. No numerics and no dependency on the other strutt crates.
+//!
+//! * Text uses DejaVu Sans embedded in the binary (Greek letters such as Ω, κ, ζ, μ and
+//!   sub/superscript characters render without system fonts).
+//! * Heat maps and large scatters are drawn as **one** raster; in SVG it is a single
+//!   `<image>` element holding a base64 PNG, so a 2000 × 2000 map stays small.
+//! * Output is deterministic: the same chart and size give the same bytes.
+//!
+//! ```no_run
+//! use strutt_plot::{Chart, LineChart, Series, LineStyle};
+//! let chart = Chart::Line(LineChart {
+//!     title: "Frequency response".into(),
+//!     x_label: "Ω".into(),
+//!     y_label: "amplitude".into(),
+//!     series: vec![Series { name: "stable".into(), points: vec![(0.0, 1.0), (1.0, 2.0)],
+//!                           style: LineStyle::Solid, color: None }],
+//!     ..Default::default()
+//! });
+//! let svg = strutt_plot::render_svg(&chart, 1200, 800)?;
+//! # Ok::<(), strutt_plot::PlotError>(())
+//! ```
+
+mod canvas;
+mod charts;
+mod geom;
+mod model;
+mod style;
+
+use std::fs;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use plotters::prelude::*;
+
+pub use model::{
+    Chart, ColorScale, DEFAULT_HEIGHT, DEFAULT_PANEL_HEIGHT, DEFAULT_PANEL_WIDTH, DEFAULT_WIDTH,
+    HeatMap, LegendPosition, LineChart, LineStyle, Marker, MarkerShape, Panels, Polyline, Scatter,
+    ScatterGroup, Series, TextLabel, VLine, XBand,
+};
+pub use style::OKABE_ITO;
+
+/// Smallest accepted canvas side in pixels.
+pub const MIN_SIDE: u32 = 200;
+/// Largest accepted canvas side in pixels.
+pub const MAX_SIDE: u32 = 10_000;
+
+/// Why a chart could not be rendered or saved.
+#[derive(Debug, thiserror::Error)]
+pub enum PlotError {
+    /// The chart description is inconsistent (bad range, wrong `z` length, …).
+    #[error("invalid chart: {0}")]
+    InvalidInput(String),
+    /// The canvas size is outside [`MIN_SIDE`]..=[`MAX_SIDE`].
+    #[error("canvas {width}×{height} px is outside {MIN_SIDE}..={MAX_SIDE} px per side")]
+    BadSize {
+        /// Requested width.
+        width: u32,
+        /// Requested height.
+        height: u32,
+    },
+    /// plotters failed while drawing.
+    #[error("drawing failed: {0}")]
+    Drawing(String),
+    /// PNG encoding failed.
+    #[error("PNG encoding failed: {0}")]
+    Encode(String),
+    /// Writing an output file failed.
+    #[error("cannot write {path}: {source}")]
+    Io {
+        /// The file being written.
+        path: PathBuf,
+        /// The underlying error.
+        source: std::io::Error,
+    },
+}
+
+fn check_size(width: u32, height: u32) -> Result<(), PlotError> {
+    let ok = |s: u32| (MIN_SIDE..=MAX_SIDE).contains(&s);
+    if ok(width) && ok(height) {
+        Ok(())
+    } else {
+        Err(PlotError::BadSize { width, height })
+    }
+}
+
+fn draw_root<DB: DrawingBackend>(
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+    chart: &Chart,
+) -> Result<(), PlotError> {
+    root.fill(&WHITE).map_err(canvas::de)?;
+    charts::draw_chart(root, chart, style::TITLE_SIZE)?;
+    root.present().map_err(canvas::de)
+}
+
+/// Renders `chart` as an SVG document of `width` × `height` pixels.
+pub fn render_svg(chart: &Chart, width: u32, height: u32) -> Result<String, PlotError> {
+    check_size(width, height)?;
+    style::ensure_fonts();
+    let mut out = String::new();
+    {
+        let root = SVGBackend::with_string(&mut out, (width, height)).into_drawing_area();
+        draw_root(&root, chart)?;
+    }
+    Ok(out)
+}
+
+/// Renders `chart` as PNG bytes (8-bit RGB) of `width` × `height` pixels.
+pub fn render_png(chart: &Chart, width: u32, height: u32) -> Result<Vec<u8>, PlotError> {
+    check_size(width, height)?;
+    style::ensure_fonts();
+    let mut rgb = vec![255u8; width as usize * height as usize * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, (width, height)).into_drawing_area();
+        draw_root(&root, chart)?;
+    }
+    encode_png(&rgb, width, height)
+}
+
+fn encode_png(rgb: &[u8], width: u32, height: u32) -> Result<Vec<u8>, PlotError> {
+    let mut out = Vec::new();
+    {
+        let mut enc = png::Encoder::new(&mut out, width, height);
+        enc.set_color(png::ColorType::Rgb);
+        enc.set_depth(png::BitDepth::Eight);
+        enc.set_compression(png::Compression::Default);
+        let mut w = enc
+            .write_header()
+            .map_err(|e| PlotError::Encode(e.to_string()))?;
+        w.write_image_data(rgb)
+            .map_err(|e| PlotError::Encode(e.to_string()))?;
+        w.finish().map_err(|e| PlotError::Encode(e.to_string()))?;
+    }
+    Ok(out)
+}
+
+/// `stem` with `ext` appended (keeps dots inside the stem, e.g. `map_zeta0.05`).
+fn with_suffix(stem: &Path, ext: &str) -> PathBuf {
+    let mut s = stem.as_os_str().to_owned();
+    s.push(ext);
+    PathBuf::from(s)
+}
+
+/// Writes `bytes` to `path` atomically: a `.tmp` sibling, flushed, then renamed over `path`.
+fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), PlotError> {
+    let tmp = with_suffix(path, ".tmp");
+    let io = |source| PlotError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    let result = (|| {
+        let mut f = fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        fs::rename(&tmp, path)
+    })();
+    if result.is_err() {
+        let _ = fs::remove_file(&tmp);
+    }
+    result.map_err(io)
+}
+
+/// Renders `chart` and writes `<stem>.svg` and `<stem>.png` (each atomically via a `.tmp`
+/// file in the same directory). Both are rendered before anything is written, so a failed
+/// render leaves no files. Use [`Chart::default_size`] for the recommended size.
+pub fn save(chart: &Chart, path_stem: &Path, width: u32, height: u32) -> Result<(), PlotError> {
+    let svg = render_svg(chart, width, height)?;
+    let png = render_png(chart, width, height)?;
+    write_atomic(&with_suffix(path_stem, ".svg"), svg.as_bytes())?;
+    write_atomic(&with_suffix(path_stem, ".png"), &png)
+}

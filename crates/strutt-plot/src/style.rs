@@ -33,7 +33,8 @@ pub(crate) fn ensure_fonts() {
         for name in [FAMILY, "sans-serif"] {
             // The embedded DejaVu files are valid TrueType fonts; a failure here would be a
             // packaging bug in `dejavu`, and text would then fail with a FontError.
-            let _ = plotters::style::register_font(name, FontStyle::Normal, dejavu::sans::regular());
+            let _ =
+                plotters::style::register_font(name, FontStyle::Normal, dejavu::sans::regular());
             let _ = plotters::style::register_font(name, FontStyle::Bold, dejavu::sans::bold());
             let _ =
                 plotters::style::register_font(name, FontStyle::Italic, dejavu::sans::oblique());
@@ -45,14 +46,22 @@ pub(crate) fn ensure_fonts() {
 
 /// Regular text of the given size in black.
 pub(crate) fn text(size: f64) -> TextStyle<'static> {
-    TextStyle::from(FontDesc::new(FontFamily::Name(FAMILY), size, FontStyle::Normal))
-        .color(&plotters::style::BLACK)
+    TextStyle::from(FontDesc::new(
+        FontFamily::Name(FAMILY),
+        size,
+        FontStyle::Normal,
+    ))
+    .color(&plotters::style::BLACK)
 }
 
 /// Bold text of the given size in black.
 pub(crate) fn bold(size: f64) -> TextStyle<'static> {
-    TextStyle::from(FontDesc::new(FontFamily::Name(FAMILY), size, FontStyle::Bold))
-        .color(&plotters::style::BLACK)
+    TextStyle::from(FontDesc::new(
+        FontFamily::Name(FAMILY),
+        size,
+        FontStyle::Bold,
+    ))
+    .color(&plotters::style::BLACK)
 }
 
 /// The Okabe–Ito colour-blind-safe palette, reordered for a white background (yellow last).
@@ -135,10 +144,4 @@ impl ColorScale {
             }
         }
     }
-}
-
-/// Blend `c` over white with opacity `a`.
-pub(crate) fn over_white(c: RGBColor, a: f64) -> RGBColor {
-    let m = |x: u8| (255.0 - (255.0 - x as f64) * a).round() as u8;
-    RGBColor(m(c.0), m(c.1), m(c.2))
 }

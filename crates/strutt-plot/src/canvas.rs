@@ -1,0 +1,559 @@
+//! Drawing primitives in pixel coordinates on one chart's drawing area: text with halos,
+//! styled polylines, markers, the legend, and the common axes frame.
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+
+use crate::PlotError;
+use crate::geom::{self, Frame, Rect};
+use crate::model::{LegendPosition, LineStyle, MarkerShape};
+use crate::style::{self, GRID};
+
+/// Converts a plotters drawing error.
+pub(crate) fn de<E: std::error::Error + Send + Sync>(e: DrawingAreaErrorKind<E>) -> PlotError {
+    PlotError::Drawing(e.to_string())
+}
+
+/// Stroke width of data lines in pixels.
+const LINE_WIDTH: u32 = 3;
+/// Dash pattern (on, off) in pixels.
+const DASH: (f64, f64) = (13.0, 8.0);
+/// Dot pattern (on, off) in pixels.
+const DOT: (f64, f64) = (3.0, 6.0);
+/// Marker radius in pixels.
+const MARKER_R: f64 = 7.0;
+/// Padding around label text inside its halo.
+const HALO_PAD: f64 = 3.0;
+
+/// Pixel-level drawing on one chart's area (coordinates relative to the area).
+pub(crate) struct Canvas<'a, DB: DrawingBackend> {
+    /// The chart's drawing area.
+    pub area: &'a DrawingArea<DB, Shift>,
+}
+
+/// A legend entry's sample.
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum Sample {
+    /// A line stroked in the given style.
+    Line(LineStyle, RGBColor),
+    /// A filled square (scatter groups).
+    Square(RGBColor),
+}
+
+fn ip((x, y): (f64, f64)) -> (i32, i32) {
+    (x.round() as i32, y.round() as i32)
+}
+
+impl<DB: DrawingBackend> Canvas<'_, DB> {
+    /// Width and height of `s` in `st`.
+    pub fn text_size(&self, s: &str, st: &TextStyle) -> Result<(f64, f64), PlotError> {
+        if s.is_empty() {
+            return Ok((0.0, 0.0));
+        }
+        let (w, h) = self.area.estimate_text_size(s, st).map_err(de)?;
+        Ok((w as f64, h as f64))
+    }
+
+    /// Draws `s` with its top-left corner at `(x, y)`.
+    pub fn text_at(&self, s: &str, (x, y): (f64, f64), st: &TextStyle) -> Result<(), PlotError> {
+        let st = st.clone().pos(Pos::new(HPos::Left, VPos::Top));
+        self.area
+            .draw(&Text::new(s.to_string(), ip((x, y)), st))
+            .map_err(de)
+    }
+
+    /// Draws `s` anchored at `(x, y)` with the given alignment.
+    pub fn text_anchored(
+        &self,
+        s: &str,
+        (x, y): (f64, f64),
+        st: &TextStyle,
+        h: HPos,
+        v: VPos,
+    ) -> Result<(), PlotError> {
+        let st = st.clone().pos(Pos::new(h, v));
+        self.area
+            .draw(&Text::new(s.to_string(), ip((x, y)), st))
+            .map_err(de)
+    }
+
+    /// The halo box a label of size `(w, h)` needs.
+    pub fn halo_size((w, h): (f64, f64)) -> (f64, f64) {
+        (w + 2.0 * HALO_PAD, h + 2.0 * HALO_PAD)
+    }
+
+    /// Draws a label inside its halo box `r` (white, slightly transparent).
+    pub fn halo_text(&self, s: &str, r: &Rect, st: &TextStyle) -> Result<(), PlotError> {
+        self.fill(r, &WHITE.mix(0.82))?;
+        self.text_at(s, (r.x0 + HALO_PAD, r.y0 + HALO_PAD), st)
+    }
+
+    /// Fills a rectangle.
+    pub fn fill<C: Color>(&self, r: &Rect, c: &C) -> Result<(), PlotError> {
+        self.area
+            .draw(&Rectangle::new(
+                [ip((r.x0, r.y0)), ip((r.x1, r.y1))],
+                c.filled(),
+            ))
+            .map_err(de)
+    }
+
+    /// Outlines a rectangle.
+    pub fn outline<C: Color>(&self, r: &Rect, c: &C, w: u32) -> Result<(), PlotError> {
+        self.area
+            .draw(&Rectangle::new(
+                [ip((r.x0, r.y0)), ip((r.x1, r.y1))],
+                c.stroke_width(w),
+            ))
+            .map_err(de)
+    }
+
+    /// Strokes a pixel polyline.
+    pub fn path(&self, pts: &[(f64, f64)], c: &RGBColor, w: u32) -> Result<(), PlotError> {
+        if pts.len() < 2 {
+            return Ok(());
+        }
+        let v = simplify(pts, if w > 1 { MIN_VERTEX_GAP } else { 0.5 });
+        self.area
+            .draw(&PathElement::new(v, c.stroke_width(w)))
+            .map_err(de)
+    }
+
+    /// Strokes a pixel polyline (already clipped) in a line style.
+    pub fn styled_run(
+        &self,
+        run: &[(f64, f64)],
+        ls: LineStyle,
+        c: &RGBColor,
+    ) -> Result<(), PlotError> {
+        match ls {
+            LineStyle::Solid => self.path(run, c, LINE_WIDTH),
+            LineStyle::Dashed => dash_each(self, run, DASH, c),
+            LineStyle::Dotted => dash_each(self, run, DOT, c),
+            LineStyle::Points(r) => {
+                for &p in run {
+                    self.dot(p, r, c)?;
+                }
+                Ok(())
+            }
+        }
+    }
+
+    /// Draws data points as a styled line: mapped, broken at gaps, clipped to the plot area.
+    pub fn data_line(
+        &self,
+        frame: &Frame,
+        pts: &[(f64, f64)],
+        ls: LineStyle,
+        c: &RGBColor,
+    ) -> Result<(), PlotError> {
+        if let LineStyle::Points(r) = ls {
+            for p in pts.iter().filter_map(|&p| frame.px(p)) {
+                if frame.rect.contains(p) {
+                    self.dot(p, r, c)?;
+                }
+            }
+            return Ok(());
+        }
+        for run in geom::clipped_runs(frame, pts) {
+            self.styled_run(&run, ls, c)?;
+        }
+        Ok(())
+    }
+
+    /// A filled circle.
+    pub fn dot(&self, p: (f64, f64), r: f64, c: &RGBColor) -> Result<(), PlotError> {
+        let r = r.max(0.5);
+        self.area
+            .draw(&Circle::new(ip(p), r.round().max(1.0) as u32, c.filled()))
+            .map_err(de)
+    }
+
+    /// Draws a marker with a white outline so it shows on any background.
+    pub fn marker(&self, p: (f64, f64), shape: MarkerShape, c: &RGBColor) -> Result<(), PlotError> {
+        let white = RGBColor(255, 255, 255);
+        self.marker_shape(p, shape, MARKER_R + 2.0, &white, LINE_WIDTH + 3)?;
+        self.marker_shape(p, shape, MARKER_R, c, LINE_WIDTH)
+    }
+
+    fn marker_shape(
+        &self,
+        (x, y): (f64, f64),
+        shape: MarkerShape,
+        r: f64,
+        c: &RGBColor,
+        w: u32,
+    ) -> Result<(), PlotError> {
+        let poly = |pts: Vec<(f64, f64)>| {
+            let v: Vec<(i32, i32)> = pts.into_iter().map(ip).collect();
+            self.area.draw(&Polygon::new(v, c.filled())).map_err(de)
+        };
+        match shape {
+            MarkerShape::Circle => self.dot((x, y), r, c),
+            MarkerShape::Square => {
+                let s = r * 0.9;
+                self.fill(&Rect::at(x - s, y - s, 2.0 * s, 2.0 * s), c)
+            }
+            MarkerShape::Triangle => poly(vec![
+                (x, y - 1.2 * r),
+                (x + 1.1 * r, y + 0.8 * r),
+                (x - 1.1 * r, y + 0.8 * r),
+            ]),
+            MarkerShape::Diamond => poly(vec![
+                (x, y - 1.25 * r),
+                (x + r, y),
+                (x, y + 1.25 * r),
+                (x - r, y),
+            ]),
+            MarkerShape::Cross => {
+                let s = r * 0.9;
+                self.path(&[(x - s, y - s), (x + s, y + s)], c, w)?;
+                self.path(&[(x - s, y + s), (x + s, y - s)], c, w)
+            }
+        }
+    }
+
+    /// Candidate label boxes around a marker at `p`, in order of preference.
+    pub fn around(p: (f64, f64), (w, h): (f64, f64)) -> Vec<Rect> {
+        let d = MARKER_R + 5.0;
+        let (x, y) = p;
+        vec![
+            Rect::at(x + d, y - d - h + 4.0, w, h),
+            Rect::at(x + d, y + d - 4.0, w, h),
+            Rect::at(x - d - w, y - d - h + 4.0, w, h),
+            Rect::at(x - d - w, y + d - 4.0, w, h),
+            Rect::at(x - w / 2.0, y - d - h - 2.0, w, h),
+            Rect::at(x - w / 2.0, y + d + 2.0, w, h),
+            Rect::at(x + d, y - h / 2.0, w, h),
+            Rect::at(x - d - w, y - h / 2.0, w, h),
+        ]
+    }
+
+    /// Places and draws the legend inside the plot area; returns its box.
+    ///
+    /// `Auto` picks the corner covering the fewest of `occupancy` pixels (data drawn) and
+    /// overlapping none of `taken` (labels already placed).
+    pub fn legend(
+        &self,
+        frame: &Frame,
+        entries: &[(String, Sample)],
+        pos: LegendPosition,
+        occupancy: &[(f64, f64)],
+        taken: &mut Vec<Rect>,
+    ) -> Result<(), PlotError> {
+        if entries.is_empty() || pos == LegendPosition::Hidden {
+            return Ok(());
+        }
+        let st = style::text(style::LEGEND_SIZE);
+        let pad = 10.0;
+        let sample_w = 46.0;
+        let gap = 10.0;
+        let mut tw = 0.0f64;
+        let mut th = 0.0f64;
+        for (name, _) in entries {
+            let (w, h) = self.text_size(name, &st)?;
+            tw = tw.max(w);
+            th = th.max(h);
+        }
+        let row = th + 10.0;
+        let bw = pad + sample_w + gap + tw + pad;
+        let bh = pad + row * entries.len() as f64 + pad - 10.0;
+        let inset = 12.0;
+        let r = frame.rect;
+        let corner = |p: LegendPosition| match p {
+            LegendPosition::UpperLeft => Rect::at(r.x0 + inset, r.y0 + inset, bw, bh),
+            LegendPosition::LowerLeft => Rect::at(r.x0 + inset, r.y1 - inset - bh, bw, bh),
+            LegendPosition::LowerRight => Rect::at(r.x1 - inset - bw, r.y1 - inset - bh, bw, bh),
+            _ => Rect::at(r.x1 - inset - bw, r.y0 + inset, bw, bh),
+        };
+        let b = if pos == LegendPosition::Auto {
+            let order = [
+                LegendPosition::UpperRight,
+                LegendPosition::UpperLeft,
+                LegendPosition::LowerRight,
+                LegendPosition::LowerLeft,
+            ];
+            let score = |c: &Rect| {
+                let hit = c.inflate(4.0);
+                let pts = occupancy.iter().filter(|p| hit.contains(**p)).count();
+                let clash = taken.iter().filter(|t| t.overlaps(c)).count();
+                pts + 100_000 * clash
+            };
+            let mut best = corner(order[0]);
+            let mut best_score = score(&best);
+            for &o in &order[1..] {
+                let c = corner(o);
+                let s = score(&c);
+                if s < best_score {
+                    best = c;
+                    best_score = s;
+                }
+            }
+            best
+        } else {
+            corner(pos)
+        };
+        taken.push(b);
+        self.fill(&b, &WHITE.mix(0.92))?;
+        self.outline(&b, &RGBColor(0x88, 0x88, 0x88), 1)?;
+        for (i, (name, sample)) in entries.iter().enumerate() {
+            let cy = b.y0 + pad + row * i as f64 + th / 2.0;
+            let sx = b.x0 + pad;
+            match *sample {
+                Sample::Line(LineStyle::Points(rad), c) => {
+                    self.dot((sx + sample_w / 2.0, cy), rad.max(3.0), &c)?;
+                }
+                Sample::Line(ls, c) => {
+                    self.styled_run(&[(sx, cy), (sx + sample_w, cy)], ls, &c)?;
+                }
+                Sample::Square(c) => {
+                    self.fill(
+                        &Rect::at(sx + sample_w / 2.0 - 6.0, cy - 6.0, 12.0, 12.0),
+                        &c,
+                    )?;
+                }
+            }
+            self.text_at(name, (sx + sample_w + gap, cy - th / 2.0), &st)?;
+        }
+        Ok(())
+    }
+}
+
+/// Smallest distance in pixels between consecutive vertices of a thick line. plotters turns
+/// thick bitmap paths into one outline polygon, which grows spikes at sub-pixel zig-zags of
+/// densely sampled curves; dropping vertices closer than this keeps the stroke smooth.
+const MIN_VERTEX_GAP: f64 = 2.5;
+
+/// Integer vertices, dropping those closer than `gap` to the last kept one (the end point is
+/// always kept).
+fn simplify(pts: &[(f64, f64)], gap: f64) -> Vec<(i32, i32)> {
+    let mut out: Vec<(f64, f64)> = Vec::with_capacity(pts.len());
+    for (k, &p) in pts.iter().enumerate() {
+        let last = k + 1 == pts.len();
+        match out.last() {
+            Some(&q) if !last && (p.0 - q.0).hypot(p.1 - q.1) < gap => {}
+            Some(&q) if last && out.len() > 1 && (p.0 - q.0).hypot(p.1 - q.1) < gap => {
+                *out.last_mut().expect("non-empty") = p;
+            }
+            _ => out.push(p),
+        }
+    }
+    let mut v: Vec<(i32, i32)> = out.into_iter().map(ip).collect();
+    v.dedup();
+    if v.len() == 1 {
+        v.push(v[0]);
+    }
+    v
+}
+
+fn dash_each<DB: DrawingBackend>(
+    cv: &Canvas<DB>,
+    run: &[(f64, f64)],
+    (on, off): (f64, f64),
+    c: &RGBColor,
+) -> Result<(), PlotError> {
+    for d in geom::dash(run, on, off) {
+        cv.path(&d, c, LINE_WIDTH)?;
+    }
+    Ok(())
+}
+
+/// Points every few pixels along the drawn runs, for legend placement.
+pub(crate) fn occupancy(frame: &Frame, pts: &[(f64, f64)], out: &mut Vec<(f64, f64)>) {
+    const STEP: f64 = 6.0;
+    for run in geom::clipped_runs(frame, pts) {
+        for w in run.windows(2) {
+            let (a, b) = (w[0], w[1]);
+            let len = ((b.0 - a.0).powi(2) + (b.1 - a.1).powi(2)).sqrt();
+            let n = (len / STEP).ceil().max(1.0) as usize;
+            out.extend((0..n).map(|k| {
+                let t = k as f64 / n as f64;
+                (a.0 + (b.0 - a.0) * t, a.1 + (b.1 - a.1) * t)
+            }));
+        }
+        if let Some(&l) = run.last() {
+            out.push(l);
+        }
+    }
+    // Isolated points (Points style or a run of one) still count.
+    out.extend(
+        pts.iter()
+            .filter_map(|&p| frame.px(p))
+            .filter(|p| frame.rect.contains(*p)),
+    );
+}
+
+/// What the common axes frame needs to know.
+pub(crate) struct AxesSpec<'s> {
+    /// Title, drawn bold above the plot.
+    pub title: &'s str,
+    /// Title size (shrunk further if the title is too wide).
+    pub title_size: f64,
+    /// x-axis description.
+    pub x_label: &'s str,
+    /// y-axis description.
+    pub y_label: &'s str,
+    /// Data x range.
+    pub x: (f64, f64),
+    /// Data y range.
+    pub y: (f64, f64),
+    /// Logarithmic y.
+    pub log_y: bool,
+    /// Draw grid lines (off for rasters, which draw their own or none).
+    pub grid: bool,
+    /// Extra room to the right of the plot area (colour bar), in pixels.
+    pub right_reserve: f64,
+}
+
+/// Number of tick labels that fit along `len` pixels at `spacing` pixels each.
+fn n_ticks(len: f64, spacing: f64) -> usize {
+    ((len / spacing).floor() as usize).clamp(3, 12)
+}
+
+/// Builds the chart (title, axes, tick labels, optional grid) and returns its [`Frame`].
+///
+/// `underlay` runs after the layout is known but before the axes are drawn, so rasters go
+/// beneath the axis lines.
+pub(crate) fn with_axes<DB, F>(
+    cv: &Canvas<DB>,
+    spec: &AxesSpec,
+    underlay: F,
+) -> Result<Frame, PlotError>
+where
+    DB: DrawingBackend,
+    F: FnOnce(&Frame, &[f64], &[f64]) -> Result<(), PlotError>,
+{
+    let (w, h) = cv.area.dim_in_pixel();
+    let (w, h) = (w as f64, h as f64);
+    let nx = n_ticks(w - 220.0 - spec.right_reserve, 95.0);
+    let ny = n_ticks(h - 200.0, 70.0);
+    let x_ticks = geom::linear_ticks(spec.x.0, spec.x.1, nx);
+    let dx = geom::decimals_for(&x_ticks);
+    let (y_ticks, dy) = if spec.log_y {
+        let c: plotters::coord::combinators::LogCoord<f64> =
+            (spec.y.0..spec.y.1).log_scale().into();
+        use plotters::coord::ranged1d::Ranged;
+        (c.key_points(ny), 0)
+    } else {
+        let t = geom::linear_ticks(spec.y.0, spec.y.1, ny);
+        let d = geom::decimals_for(&t);
+        (t, d)
+    };
+    let log_y = spec.log_y;
+    let x_fmt = move |v: &f64| geom::fmt_fixed(*v, dx);
+    let y_fmt = move |v: &f64| {
+        if log_y {
+            geom::fmt_log(*v)
+        } else {
+            geom::fmt_fixed(*v, dy)
+        }
+    };
+
+    let tick = style::text(style::TICK_SIZE);
+    let axis = style::text(style::AXIS_SIZE);
+    let mut ytw = 0.0f64;
+    for t in &y_ticks {
+        ytw = ytw.max(cv.text_size(&y_fmt(t), &tick)?.0);
+    }
+    let (_, tick_h) = cv.text_size("0.9", &tick)?;
+    let (_, desc_h) = cv.text_size("Ωg", &axis)?;
+    let last_xw = x_ticks
+        .last()
+        .map(|t| cv.text_size(&x_fmt(t), &tick).map(|s| s.0))
+        .transpose()?
+        .unwrap_or(0.0);
+    let y_area = ytw
+        + 16.0
+        + if spec.y_label.is_empty() {
+            0.0
+        } else {
+            desc_h + 14.0
+        };
+    let x_area = tick_h
+        + 16.0
+        + if spec.x_label.is_empty() {
+            0.0
+        } else {
+            desc_h + 14.0
+        };
+
+    let mut title_style = style::bold(spec.title_size);
+    if !spec.title.is_empty() {
+        let (tw, _) = cv.text_size(spec.title, &title_style)?;
+        let avail = w - 40.0;
+        if tw > avail {
+            let size = (spec.title_size * avail / tw).max(16.0);
+            title_style = style::bold(size);
+        }
+    }
+
+    let mut b = ChartBuilder::on(cv.area);
+    if !spec.title.is_empty() {
+        b.caption(spec.title, title_style);
+    }
+    b.margin_top(14)
+        .margin_left(14)
+        .margin_bottom(10)
+        .margin_right((spec.right_reserve + (last_xw / 2.0 + 10.0).max(26.0)) as u32)
+        .x_label_area_size(x_area as u32)
+        .y_label_area_size(y_area as u32);
+
+    let base = cv.area.get_base_pixel();
+    let finish = |pr: (std::ops::Range<i32>, std::ops::Range<i32>)| {
+        let (xr, yr) = pr;
+        Frame {
+            rect: Rect {
+                x0: (xr.start - base.0) as f64,
+                x1: (xr.end - base.0) as f64,
+                y0: (yr.start - base.1) as f64,
+                y1: (yr.end - base.1) as f64,
+            },
+            x: spec.x,
+            y: spec.y,
+            log_y: spec.log_y,
+        }
+    };
+
+    macro_rules! mesh {
+        ($chart:expr, $frame:expr) => {{
+            let mut m = $chart.configure_mesh();
+            m.x_labels(nx)
+                .y_labels(ny)
+                .x_label_formatter(&x_fmt)
+                .y_label_formatter(&y_fmt)
+                .label_style(tick.clone())
+                .axis_desc_style(axis.clone())
+                .x_desc(spec.x_label)
+                .y_desc(spec.y_label)
+                .axis_style(BLACK.stroke_width(1))
+                .bold_line_style(GRID.stroke_width(1))
+                .light_line_style(TRANSPARENT)
+                .max_light_lines(0)
+                .set_all_tick_mark_size(6);
+            if !spec.grid {
+                m.disable_mesh();
+            }
+            m.draw().map_err(de)?;
+        }};
+    }
+
+    let frame = if spec.log_y {
+        let mut chart = b
+            .build_cartesian_2d(spec.x.0..spec.x.1, (spec.y.0..spec.y.1).log_scale())
+            .map_err(de)?;
+        let frame = finish(chart.plotting_area().get_pixel_range());
+        underlay(&frame, &x_ticks, &y_ticks)?;
+        mesh!(chart, frame);
+        frame
+    } else {
+        let mut chart = b
+            .build_cartesian_2d(spec.x.0..spec.x.1, spec.y.0..spec.y.1)
+            .map_err(de)?;
+        let frame = finish(chart.plotting_area().get_pixel_range());
+        underlay(&frame, &x_ticks, &y_ticks)?;
+        mesh!(chart, frame);
+        frame
+    };
+    Ok(frame)
+}
