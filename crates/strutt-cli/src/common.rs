@@ -89,7 +89,8 @@ impl CaseArgs {
                         ..Default::default()
                     },
                     "flags",
-                )?
+                )
+                .map_err(|e| CliError::Input(e.to_string().replace("`model.", "`--")))?
             }
         };
         let p = &mut case.params;

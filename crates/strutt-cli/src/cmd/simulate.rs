@@ -1,15 +1,192 @@
-//! `strutt simulate` (placeholder until its solver lands; exits 2 with a clear message).
-use crate::common::CliError;
+//! `strutt simulate`: time history by the classic RK4 of the source article.
+use crate::common::{CaseArgs, CliError, Provenance, default_out, to_json, write_atomic};
+use serde::Serialize;
+use std::fmt::Write as _;
+use std::path::PathBuf;
+use strutt_sim::{SimOptions, simulate};
 
-/// Arguments of `strutt simulate`.
+/// Simulate the mesh from given initial conditions with fixed-step classic RK4 (kinks of
+/// the backlash force located exactly) and report the start-up transient and the steady
+/// state.
+///
+/// Writes DIR/history.csv (τ, x, x'), DIR/simulation.json (metrics, options, parameters,
+/// version and the full history) and the charts DIR/{x_time,v_time,phase,spectrum}.{svg,png}.
+/// Settling time: the last time |x − x_p| exceeds a fraction (default 2 %) of the steady
+/// peak-to-peak, x_p being the last simulated period extended periodically. Defaults: step
+/// T/m with ≥ 200 steps per natural period and ≥ 64 per excitation period; horizon long
+/// enough for the free vibration to decay by 1e-8, plus 8 periods.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Remaining arguments (ignored until the command is built).
-    #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
-    rest: Vec<String>,
+    #[command(flatten)]
+    case: CaseArgs,
+    /// End time τ_end (non-dimensional).
+    #[arg(long)]
+    tau_end: Option<f64>,
+    /// RK4 step (rounded so that the period T is a whole number of steps).
+    #[arg(long)]
+    step: Option<f64>,
+    /// Initial state "X0,V0" (default 0,0: at rest).
+    #[arg(long, value_parser = parse_pair, allow_hyphen_values = true)]
+    initial: Option<[f64; 2]>,
+    /// Settling threshold as a fraction of the steady peak-to-peak.
+    #[arg(long)]
+    settle_fraction: Option<f64>,
+    /// Output directory (default reports/out/<case>/simulate).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Skip the charts.
+    #[arg(long)]
+    no_plots: bool,
+    /// Print the metrics as JSON on stdout.
+    #[arg(long)]
+    json: bool,
+}
+
+fn parse_pair(s: &str) -> Result<[f64; 2], String> {
+    let v: Vec<&str> = s.split(',').collect();
+    if v.len() != 2 {
+        return Err(format!("`{s}`: expected X0,V0"));
+    }
+    let a = v[0]
+        .trim()
+        .parse::<f64>()
+        .map_err(|_| format!("`{}` is not a number", v[0]))?;
+    let b = v[1]
+        .trim()
+        .parse::<f64>()
+        .map_err(|_| format!("`{}` is not a number", v[1]))?;
+    Ok([a, b])
+}
+
+#[derive(Serialize)]
+struct Summary<'a> {
+    #[serde(flatten)]
+    provenance: Provenance<'a>,
+    options: &'a SimOptions,
+    metrics: &'a strutt_sim::Metrics,
+    work: &'a strutt_sim::simulate::WorkCounts,
+    step: f64,
+    steps_per_period: usize,
+}
+
+#[derive(Serialize)]
+struct Full<'a> {
+    #[serde(flatten)]
+    summary: &'a Summary<'a>,
+    history: &'a strutt_sim::TimeHistory,
 }
 
 /// Run.
-pub fn run(_args: Args) -> Result<u8, CliError> {
-    Err(CliError::Unavailable("simulate"))
+pub fn run(args: Args) -> Result<u8, CliError> {
+    let case = args.case.resolve()?;
+    let study = case.file.simulate.clone().unwrap_or_default();
+    let opts = SimOptions {
+        tau_end: args.tau_end.or(study.tau_end),
+        step: args.step.or(study.step),
+        initial: args.initial.or(study.initial).unwrap_or([0.0, 0.0]),
+        settle_fraction: args
+            .settle_fraction
+            .or(study.settle_fraction)
+            .unwrap_or(SimOptions::default().settle_fraction),
+    };
+    let sim = simulate(&case.params, &opts).map_err(|e| match e {
+        strutt_sim::SimError::Diverged { .. } => CliError::Numerical(e.to_string()),
+        _ => CliError::Input(e.to_string()),
+    })?;
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| default_out(&case, "simulate"));
+    let summary = Summary {
+        provenance: Provenance::of(&case, &args.case),
+        options: &sim.options,
+        metrics: &sim.metrics,
+        work: &sim.work,
+        step: sim.history.step,
+        steps_per_period: sim.history.steps_per_period,
+    };
+    // Everything computed; now write (each file atomically).
+    let mut csv = String::with_capacity(sim.history.x.len() * 60);
+    csv.push_str("tau,x,v\n");
+    for ((t, x), v) in sim
+        .history
+        .tau
+        .iter()
+        .zip(&sim.history.x)
+        .zip(&sim.history.v)
+    {
+        let _ = writeln!(csv, "{t},{x},{v}");
+    }
+    let charts = if args.no_plots {
+        vec![]
+    } else {
+        strutt_report::figures::simulate::simulation_charts(&sim, &case.name)
+    };
+    write_atomic(&out.join("history.csv"), csv.as_bytes())?;
+    write_atomic(
+        &out.join("simulation.json"),
+        to_json(&Full {
+            summary: &summary,
+            history: &sim.history,
+        })?
+        .as_bytes(),
+    )?;
+    for (stem, chart) in &charts {
+        let (w, h) = chart.default_size();
+        strutt_plot::save(chart, &out.join(stem), w, h)
+            .map_err(|e| CliError::Io(format!("chart {stem}: {e}")))?;
+    }
+    if args.json {
+        print!("{}", to_json(&summary)?);
+        return Ok(0);
+    }
+    let m = &sim.metrics;
+    println!(
+        "case: {}   ζ = {}  Ω = {}  κ₁ = {}  F̄ = {}  b̄ = {}",
+        case.name,
+        case.params.zeta,
+        case.params.omega,
+        case.params.stiffness.kappa1(),
+        case.params.fbar,
+        case.params.backlash
+    );
+    println!(
+        "RK4: step {:.6} ({} per period T = {:.4}), τ_end = {:.2}, {} steps, {} kink crossings",
+        sim.history.step,
+        sim.history.steps_per_period,
+        case.params.period(),
+        sim.options.tau_end.unwrap_or(0.0),
+        sim.work.steps,
+        sim.work.crossings
+    );
+    match m.settling_time {
+        Some(t) => println!("settling time  τ_s = {t:.3}   ({})", m.settle_definition),
+        None => println!(
+            "settling time  not settled within τ_end (last two periods differ by {:.3e} of the peak-to-peak); raise --tau-end",
+            m.periodicity_residual
+        ),
+    }
+    let s = &m.steady;
+    println!(
+        "steady state   mean {:.6}  min {:.6}  max {:.6}  peak-to-peak {:.6}  RMS about mean {:.6}",
+        s.mean, s.min, s.max, s.peak_to_peak, s.rms
+    );
+    let hs: Vec<String> = m
+        .harmonics
+        .iter()
+        .skip(1)
+        .take(4)
+        .map(|h| format!("A{} = {:.4e}", h.order, h.amplitude))
+        .collect();
+    println!("harmonics      {}", hs.join("  "));
+    println!(
+        "start-up       overshoot {:.6} above the steady max ({:.2} × peak-to-peak)",
+        m.overshoot, m.overshoot_ratio
+    );
+    println!(
+        "check          mean-force identity ⟨k f(x)⟩ = F̄: relative residual {:.2e}",
+        m.mean_force_residual
+    );
+    println!("wrote {}", out.display());
+    Ok(0)
 }
