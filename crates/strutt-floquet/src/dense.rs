@@ -1,0 +1,55 @@
+//! All faer calls of the crate (design.md §7: pin faer, keep its calls in one module).
+//! Sequential (`Par::Seq`): callers parallelise at the sweep level.
+
+use faer::diag::Diag;
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::evd::{self, ComputeEigenvectors};
+use faer::{Mat, Par};
+
+/// Eigenvalues [re, im] of a real square matrix given row-major (unsorted).
+pub(crate) fn eigenvalues(rows: &[Vec<f64>]) -> Result<Vec<[f64; 2]>, String> {
+    let n = rows.len();
+    let a = Mat::<f64>::from_fn(n, n, |i, j| rows[i][j]);
+    let mut s_re = Diag::<f64>::zeros(n);
+    let mut s_im = Diag::<f64>::zeros(n);
+    let par = Par::Seq;
+    let mut buf = MemBuffer::new(evd::evd_scratch::<f64>(
+        n,
+        ComputeEigenvectors::No,
+        ComputeEigenvectors::No,
+        par,
+        Default::default(),
+    ));
+    evd::evd_real(
+        a.as_ref(),
+        s_re.as_mut(),
+        s_im.as_mut(),
+        None,
+        None,
+        par,
+        MemStack::new(&mut buf),
+        Default::default(),
+    )
+    .map_err(|e| format!("{e:?}"))?;
+    Ok((0..n)
+        .map(|i| [s_re.column_vector()[i], s_im.column_vector()[i]])
+        .collect())
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn rotation_block_and_real() {
+        // [[0, −2, 0], [2, 0, 0], [0, 0, 3]]: eigenvalues ±2i and 3, exact to rounding.
+        let m = vec![
+            vec![0.0, -2.0, 0.0],
+            vec![2.0, 0.0, 0.0],
+            vec![0.0, 0.0, 3.0],
+        ];
+        let mut e = super::eigenvalues(&m).unwrap();
+        e.sort_by(|a, b| a[1].total_cmp(&b[1]));
+        assert!((e[0][1] + 2.0).abs() < 1e-13 && e[0][0].abs() < 1e-13);
+        assert!((e[1][0] - 3.0).abs() < 1e-13);
+        assert!((e[2][1] - 2.0).abs() < 1e-13);
+    }
+}

@@ -1,0 +1,326 @@
+//! Floquet results, the closed-form 2×2 multipliers, the boundary functions, and the verdict
+//! logic shared by every caller (one source of truth for stability).
+
+use crate::dense;
+use crate::error::FloquetError;
+use crate::options::FloquetOptions;
+use serde::{Deserialize, Serialize};
+
+/// Stability verdict.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Verdict {
+    /// All multipliers inside the unit circle (for ζ = 0 in the 2×2 case: |tr Φ| < 2, the
+    /// bounded elliptic case on the unit circle, the Ince–Strutt convention).
+    Stable,
+    /// A multiplier on or outside the unit circle.
+    Unstable,
+}
+
+/// How stability is lost (the dominant multiplier of an unstable point).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Instability {
+    /// Stable point.
+    None,
+    /// Real multiplier through −1: a period-2T parametric resonance (odd tongues n = 1, 3, …).
+    Flip,
+    /// Real multiplier through +1: a period-T parametric resonance (even tongues n = 2, 4, …).
+    Divergence,
+    /// A complex pair leaves the unit circle (N-DOF only; impossible for 1 DOF with ζ ≥ 0).
+    ComplexPair,
+}
+
+/// The result of a Floquet analysis.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FloquetResult {
+    /// Floquet multipliers μ as [re, im], descending modulus (a complex pair: +im first).
+    pub multipliers: Vec<[f64; 2]>,
+    /// Floquet exponents λ = ln μ / T as [re, im] (principal branch of the logarithm), in
+    /// the order of `multipliers`.
+    pub exponents: Vec<[f64; 2]>,
+    /// Spectral radius ρ = max |μ|.
+    pub spectral_radius: f64,
+    /// Stability margin 1 − ρ (> 0 stable).
+    pub margin: f64,
+    /// Monodromy Φ(T), row-major rows, period starting at τ = 0, for the state (x, x').
+    pub monodromy: Vec<Vec<f64>>,
+    /// tr Φ(T).
+    pub trace: f64,
+    /// det Φ(T).
+    pub det: f64,
+    /// Liouville residual, an accuracy estimate: |det Φ / e^{∫tr A} − 1|. With the
+    /// half-period symmetry (det Φ(T) = e^{−2ζT} by construction) it is measured on the
+    /// integrated half period: |det Φ_y(T/2) − 1| for the Hill equation.
+    pub liouville_residual: f64,
+    /// Verdict.
+    pub verdict: Verdict,
+    /// Instability type (`None` when stable).
+    pub instability: Instability,
+    /// Period T = 2π/Ω.
+    pub period: f64,
+    /// Integration steps used (Taylor steps, constant pieces, or RK4 steps; 0 when the
+    /// monodromy was supplied by the caller).
+    pub steps: usize,
+    /// Options used.
+    pub options: FloquetOptions,
+}
+
+/// Boundary functions (g₊, g₋) = (tr − (1 + det), tr + (1 + det)) of a 2×2 monodromy:
+/// g₊ = 0 ↔ μ = +1, g₋ = 0 ↔ μ = −1; stable ⇔ g₊ < 0 < g₋ (i.e. |tr| < 1 + det).
+/// Smooth in the parameters, unlike ρ (design.md §2).
+#[inline]
+pub fn boundary_functions(trace: f64, det: f64) -> (f64, f64) {
+    let s = 1.0 + det;
+    (trace - s, trace + s)
+}
+
+/// The two roots of μ² − tr μ + det = 0 as [re, im], descending modulus, without
+/// cancellation: the larger real root by the stable quadratic formula
+/// μ₁ = (tr + sign(tr) sqrt(tr² − 4 det)) / 2, the smaller μ₂ = det / μ₁; a complex pair as
+/// tr/2 ± i sqrt(4 det − tr²)/2 (+im first).
+#[inline]
+pub fn multipliers_2x2(trace: f64, det: f64) -> [[f64; 2]; 2] {
+    let disc = trace * trace - 4.0 * det;
+    if disc >= 0.0 {
+        let big = 0.5 * (trace + trace.signum() * disc.sqrt());
+        let small = if big == 0.0 { 0.0 } else { det / big };
+        if small.abs() > big.abs() {
+            [[small, 0.0], [big, 0.0]]
+        } else {
+            [[big, 0.0], [small, 0.0]]
+        }
+    } else {
+        let im = 0.5 * (-disc).sqrt();
+        [[0.5 * trace, im], [0.5 * trace, -im]]
+    }
+}
+
+/// Stability of a 2×2 monodromy by the criterion |tr Φ| < 1 + det Φ.
+#[inline]
+pub fn is_stable_2x2(trace: f64, det: f64) -> bool {
+    let (gp, gm) = boundary_functions(trace, det);
+    gp < 0.0 && gm > 0.0
+}
+
+#[inline]
+fn modulus(z: [f64; 2]) -> f64 {
+    z[0].hypot(z[1])
+}
+
+/// Instability type from the dominant multiplier (sorted first) when unstable.
+fn classify(mults: &[[f64; 2]], stable: bool, tolerance: f64) -> Instability {
+    if stable {
+        return Instability::None;
+    }
+    let m = mults[0];
+    let r = modulus(m);
+    if m[1].abs() > tolerance.sqrt() * r {
+        Instability::ComplexPair
+    } else if m[0] < 0.0 {
+        Instability::Flip
+    } else {
+        Instability::Divergence
+    }
+}
+
+/// Exponent ln μ / T as [re, im], with ln|μ| supplied (so callers can add an exact shift).
+#[inline]
+fn exponent(ln_abs: f64, mu: [f64; 2], period: f64) -> [f64; 2] {
+    [ln_abs / period, mu[1].atan2(mu[0]) / period]
+}
+
+/// Assemble the result of a 2×2 monodromy whose multipliers are those of a scaled matrix:
+/// μ = e^{−shift·T} μ_y, with `(tr_y, det_y)` the trace and determinant of the unscaled
+/// matrix (exponents are computed in log space, so e^{−ζT} underflow cannot hurt them).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn result_2x2(
+    phi: [[f64; 2]; 2],
+    tr_y: f64,
+    det_y: f64,
+    shift: f64,
+    period: f64,
+    liouville_residual: f64,
+    steps: usize,
+    options: FloquetOptions,
+) -> FloquetResult {
+    let scale = (-shift * period).exp();
+    let trace = scale * tr_y;
+    let det = scale * scale * det_y;
+    let my = multipliers_2x2(tr_y, det_y);
+    let multipliers: Vec<[f64; 2]> = my.iter().map(|m| [scale * m[0], scale * m[1]]).collect();
+    let exponents = my
+        .iter()
+        .map(|&m| {
+            let mut e = exponent(modulus(m).ln(), m, period);
+            e[0] -= shift;
+            e
+        })
+        .collect();
+    let spectral_radius = modulus(multipliers[0]);
+    let stable = is_stable_2x2(trace, det);
+    let instability = classify(&multipliers, stable, options.tolerance);
+    FloquetResult {
+        multipliers,
+        exponents,
+        spectral_radius,
+        margin: 1.0 - spectral_radius,
+        monodromy: phi.iter().map(|r| r.to_vec()).collect(),
+        trace,
+        det,
+        liouville_residual,
+        verdict: if stable {
+            Verdict::Stable
+        } else {
+            Verdict::Unstable
+        },
+        instability,
+        period,
+        steps,
+        options,
+    }
+}
+
+/// Verdict, multipliers, exponents and Liouville residual of a monodromy supplied by the
+/// caller (any dimension N ≥ 1): the one source of truth for stability verdicts across
+/// crates (e.g. the variational equation of a harmonic-balance orbit with backlash).
+///
+/// `phi` is row-major (N rows of N), `period` is T, `trace_integral` is ∫₀ᵀ tr A dτ
+/// (−2ζT for the gear mesh), so that the Liouville residual is |det Φ / e^{∫tr A} − 1|.
+/// N = 2 uses the closed form and the criterion |tr Φ| < 1 + det Φ; N > 2 uses faer's
+/// eigenvalues and ρ < 1. `steps` of the result is 0.
+pub fn analyze_monodromy(
+    phi: &[Vec<f64>],
+    period: f64,
+    trace_integral: f64,
+    opts: &FloquetOptions,
+) -> Result<FloquetResult, FloquetError> {
+    opts.validate()?;
+    let n = phi.len();
+    if n == 0 {
+        return Err(FloquetError::Monodromy("empty matrix".into()));
+    }
+    if let Some((i, r)) = phi.iter().enumerate().find(|(_, r)| r.len() != n) {
+        return Err(FloquetError::Monodromy(format!(
+            "row {i} has {} entries, expected {n} (a square matrix)",
+            r.len()
+        )));
+    }
+    if phi.iter().flatten().any(|v| !v.is_finite()) {
+        return Err(FloquetError::Monodromy("non-finite entry".into()));
+    }
+    if !(period.is_finite() && period > 0.0) {
+        return Err(FloquetError::InvalidOption {
+            field: "period",
+            value: format!("{period}"),
+            allowed: "finite and > 0",
+        });
+    }
+    if !trace_integral.is_finite() {
+        return Err(FloquetError::InvalidOption {
+            field: "trace_integral",
+            value: format!("{trace_integral}"),
+            allowed: "finite",
+        });
+    }
+    let liouville = |det: f64| (det / trace_integral.exp() - 1.0).abs();
+    if n == 2 {
+        let m = [[phi[0][0], phi[0][1]], [phi[1][0], phi[1][1]]];
+        let tr = m[0][0] + m[1][1];
+        let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
+        return Ok(result_2x2(
+            m,
+            tr,
+            det,
+            0.0,
+            period,
+            liouville(det),
+            0,
+            *opts,
+        ));
+    }
+    let mut mults = if n == 1 {
+        vec![[phi[0][0], 0.0]]
+    } else {
+        dense::eigenvalues(phi).map_err(|message| FloquetError::Eigen { n, message })?
+    };
+    // Descending modulus; ties broken by the imaginary part (descending) for determinism.
+    mults.sort_by(|a, b| {
+        modulus(*b)
+            .total_cmp(&modulus(*a))
+            .then(b[1].total_cmp(&a[1]))
+    });
+    // det Φ = Π μ (the imaginary part cancels for a real matrix).
+    let mut det = [1.0f64, 0.0f64];
+    for m in &mults {
+        det = [det[0] * m[0] - det[1] * m[1], det[0] * m[1] + det[1] * m[0]];
+    }
+    let trace: f64 = (0..n).map(|i| phi[i][i]).sum();
+    let spectral_radius = modulus(mults[0]);
+    let stable = spectral_radius < 1.0;
+    Ok(FloquetResult {
+        exponents: mults
+            .iter()
+            .map(|&m| exponent(modulus(m).ln(), m, period))
+            .collect(),
+        instability: classify(&mults, stable, opts.tolerance),
+        multipliers: mults,
+        spectral_radius,
+        margin: 1.0 - spectral_radius,
+        monodromy: phi.to_vec(),
+        trace,
+        det: det[0],
+        liouville_residual: liouville(det[0]),
+        verdict: if stable {
+            Verdict::Stable
+        } else {
+            Verdict::Unstable
+        },
+        period,
+        steps: 0,
+        options: *opts,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn quadratic_roots_are_cancellation_free() {
+        // tr = 1e8, det = 1: roots 1e8 and 1e-8; the naive formula loses the small one
+        // entirely. Relative tolerance 1e-15 (a few ulps).
+        let m = multipliers_2x2(1e8, 1.0);
+        assert!((m[0][0] - 1e8).abs() / 1e8 < 1e-15);
+        assert!((m[1][0] - 1e-8).abs() / 1e-8 < 1e-15);
+        let c = multipliers_2x2(0.0, 0.25);
+        assert_eq!(c, [[0.0, 0.5], [0.0, -0.5]]);
+        let neg = multipliers_2x2(-3.0, 2.0);
+        assert_eq!(neg, [[-2.0, 0.0], [-1.0, 0.0]]);
+    }
+
+    #[test]
+    fn boundary_functions_signs() {
+        assert_eq!(boundary_functions(2.0, 1.0), (0.0, 4.0));
+        assert!(is_stable_2x2(0.0, 0.5));
+        assert!(!is_stable_2x2(-1.6, 0.5));
+    }
+
+    #[test]
+    fn analyze_monodromy_rejects_bad_input_and_classifies() {
+        let o = FloquetOptions::default();
+        assert!(analyze_monodromy(&[], 1.0, 0.0, &o).is_err());
+        assert!(analyze_monodromy(&[vec![1.0, 0.0], vec![0.0]], 1.0, 0.0, &o).is_err());
+        assert!(analyze_monodromy(&[vec![f64::NAN]], 1.0, 0.0, &o).is_err());
+        // Block diagonal 3×3 with a flip multiplier −1.5 dominant.
+        let phi = vec![
+            vec![-0.5, 0.0, 0.0],
+            vec![0.0, -1.5, 0.0],
+            vec![0.0, 0.0, 0.2],
+        ];
+        let r = analyze_monodromy(&phi, 2.0, (0.5f64 * 1.5 * 0.2).ln(), &o).unwrap();
+        assert_eq!(r.instability, Instability::Flip);
+        assert!((r.spectral_radius - 1.5).abs() < 1e-14);
+        assert!(r.liouville_residual < 1e-14);
+    }
+}

@@ -1,0 +1,202 @@
+//! Propagators of the Hill equation y'' + q(τ) y = 0 (the damping-shifted mesh equation,
+//! q = k − ζ²) as 2×2 matrices acting on (y, y').
+//!
+//! - Constant q: the closed form exp([[0, 1], [−q, 0]] Δτ) (cos/sin, cosh/sinh, or shear).
+//! - Trigonometric q(τ) = c₀ + Σ_j a_j cos(jΩτ + φ_j): a variable-order Taylor-series step
+//!   (Jorba & Zou, Experiment. Math. 14, 2005, for order control by the last two terms).
+//!   With τ = τ₀ + h s, Y_m the Taylor coefficients of y in s and Q_m those of h² q:
+//!
+//!   ```text
+//!   Q_m = h² [c₀ δ_{m0} + Σ_j a_j (jΩh)^m / m! · cos(jΩτ₀ + φ_j + mπ/2)]
+//!   Y_{m+2} = −(Σ_{i=0}^{m} Q_i Y_{m−i}) / ((m+1)(m+2))        (from y_ss = −h² q y)
+//!   ```
+//!
+//!   One sin/cos pair per harmonic per step; the series is summed until the last two terms,
+//!   in the scaled state (y, dy/ds), fall below the per-step error budget.
+
+use crate::segments::Stiff;
+use strutt_model::Harmonic;
+
+/// 2×2 matrix, row-major.
+pub(crate) type M2 = [[f64; 2]; 2];
+
+/// Identity.
+pub(crate) const I2: M2 = [[1.0, 0.0], [0.0, 1.0]];
+
+/// Highest Taylor order (never reached at the chosen steps: terms decay like ρ^m/m!).
+pub(crate) const P_MAX: usize = 56;
+/// Lowest order at which the convergence test may stop the series (avoids stopping on
+/// accidentally small early terms).
+const P_MIN: usize = 8;
+
+/// 2×2 product a·b.
+#[inline]
+pub(crate) fn mul(a: &M2, b: &M2) -> M2 {
+    [
+        [
+            a[0][0] * b[0][0] + a[0][1] * b[1][0],
+            a[0][0] * b[0][1] + a[0][1] * b[1][1],
+        ],
+        [
+            a[1][0] * b[0][0] + a[1][1] * b[1][0],
+            a[1][0] * b[0][1] + a[1][1] * b[1][1],
+        ],
+    ]
+}
+
+/// exp([[0, 1], [−q, 0]] t): the exact propagator of y'' + q y = 0 with constant q.
+#[inline]
+pub(crate) fn hill_const(q: f64, t: f64) -> M2 {
+    if q > 0.0 {
+        let w = q.sqrt();
+        let (s, c) = (w * t).sin_cos();
+        [[c, s / w], [-w * s, c]]
+    } else if q < 0.0 {
+        let g = (-q).sqrt();
+        let (c, s) = ((g * t).cosh(), (g * t).sinh());
+        [[c, s / g], [g * s, c]]
+    } else {
+        [[1.0, t], [0.0, 1.0]]
+    }
+}
+
+/// One Taylor step of y'' + q(τ) y = 0 from τ₀ to τ₀ + h, q = c₀ + Σ a_j cos(jΩτ + φ_j):
+/// returns the propagator and the order used. `eps` is the absolute error budget of the
+/// step in the scaled state (y, dy/ds), s = (τ − τ₀)/h.
+#[inline]
+pub(crate) fn taylor_step(
+    c0: f64,
+    omega: f64,
+    harms: &[Harmonic],
+    tau0: f64,
+    h: f64,
+    eps: f64,
+) -> (M2, usize) {
+    let h2 = h * h;
+    let mut q = [0.0f64; P_MAX + 1];
+    q[0] = c0 * h2;
+    for hm in harms {
+        if hm.amplitude == 0.0 {
+            continue;
+        }
+        let j = hm.order as f64;
+        let theta = j * omega * h;
+        // d^m/ds^m cos(φ₀ + θ s) at s = 0 is θ^m cos(φ₀ + mπ/2): cycle (c, −s, −c, s).
+        let (s, c) = (j * omega * tau0 + hm.phase).sin_cos();
+        let cyc = [c, -s, -c, s];
+        let mut t = hm.amplitude * h2;
+        for (m, qm) in q.iter_mut().enumerate() {
+            *qm += t * cyc[m & 3];
+            t *= theta / (m + 1) as f64;
+        }
+    }
+    // Column a: y(0) = 1, y'(0) = 0; column b: y(0) = 0, y'(0) = 1 (dy/ds = h).
+    let mut ya = [0.0f64; P_MAX + 2];
+    let mut yb = [0.0f64; P_MAX + 2];
+    ya[0] = 1.0;
+    yb[1] = h;
+    let inv_h = 1.0 / h;
+    let (mut sa, mut sb) = (1.0, h); // Σ Y_m: y(s = 1)
+    let (mut da, mut db) = (0.0, h); // Σ m Y_m: dy/ds(s = 1)
+    let mut order = 1;
+    for m in 0..P_MAX {
+        // Two partial sums per column for instruction-level parallelism.
+        let (mut a0, mut a1, mut b0, mut b1) = (0.0, 0.0, 0.0, 0.0);
+        let mut i = 0;
+        while i < m {
+            a0 += q[i] * ya[m - i];
+            b0 += q[i] * yb[m - i];
+            a1 += q[i + 1] * ya[m - i - 1];
+            b1 += q[i + 1] * yb[m - i - 1];
+            i += 2;
+        }
+        if i == m {
+            a0 += q[m] * ya[0];
+            b0 += q[m] * yb[0];
+        }
+        let k = m + 2;
+        // Y_{m+2} = −(Σ Q_i Y_{m−i}) / ((m+1)(m+2))
+        let f = -1.0 / ((m + 1) * (m + 2)) as f64;
+        let (yak, ybk) = ((a0 + a1) * f, (b0 + b1) * f);
+        ya[k] = yak;
+        yb[k] = ybk;
+        let kf = k as f64;
+        sa += yak;
+        sb += ybk;
+        da += kf * yak;
+        db += kf * ybk;
+        order = k;
+        if k >= P_MIN {
+            let tail = kf * (yak.abs() + ybk.abs() * inv_h)
+                + (kf - 1.0) * (ya[k - 1].abs() + yb[k - 1].abs() * inv_h);
+            if tail <= eps {
+                break;
+            }
+        }
+    }
+    ([[sa, sb], [da * inv_h, db * inv_h]], order)
+}
+
+/// Step plan of the Taylor integrator: target scaled step ρ = ω_eff h, where
+/// ω_eff = sqrt(max|q|) + j_max Ω bounds the growth rate of the Taylor coefficients
+/// (natural frequency plus the highest excitation frequency).
+pub(crate) const RHO_TARGET: f64 = 2.5;
+/// Fraction of the tolerance given to truncation (the rest is left for rounding).
+pub(crate) const TRUNCATION_SHARE: f64 = 0.1;
+
+/// ω_eff of the Hill equation with coefficient q = k − ζ².
+#[inline]
+pub(crate) fn omega_eff(stiff: &Stiff<'_>, zeta: f64) -> f64 {
+    let (kmax, wexc) = stiff.scales();
+    (kmax + zeta * zeta).sqrt() + wexc
+}
+
+/// Propagate y'' + (k(τ) − ζ²) y = 0 over [t0, t1) with trigonometric k by `n` Taylor steps;
+/// `eps_per_length` is the truncation budget per unit τ. Returns the propagator.
+#[inline]
+pub(crate) fn propagate_trig(
+    omega: f64,
+    harms: &[Harmonic],
+    zeta: f64,
+    t0: f64,
+    t1: f64,
+    n: usize,
+    eps_per_length: f64,
+) -> M2 {
+    let c0 = 1.0 - zeta * zeta;
+    let h = (t1 - t0) / n as f64;
+    let eps = eps_per_length * h;
+    let mut phi = I2;
+    for i in 0..n {
+        let (s, _) = taylor_step(c0, omega, harms, t0 + i as f64 * h, h, eps);
+        phi = mul(&s, &phi);
+    }
+    phi
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn taylor_step_is_exact_for_constant_coefficient() {
+        // q = 0.81, h = 1.2: the series of cos/sin converges to rounding (tolerance 1e-14).
+        let (s, order) = taylor_step(0.81, 1.0, &[], 0.3, 1.2, 1e-16);
+        let e = hill_const(0.81, 1.2);
+        for i in 0..2 {
+            for j in 0..2 {
+                assert!((s[i][j] - e[i][j]).abs() < 1e-14, "{s:?} {e:?}");
+            }
+        }
+        assert!(order < P_MAX);
+    }
+
+    #[test]
+    fn hill_const_has_unit_determinant() {
+        for &q in &[2.0, -0.3, 0.0] {
+            let m = hill_const(q, 1.7);
+            let d = m[0][0] * m[1][1] - m[0][1] * m[1][0];
+            assert!((d - 1.0).abs() < 1e-14);
+        }
+    }
+}
