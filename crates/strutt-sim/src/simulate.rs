@@ -151,9 +151,7 @@ pub fn default_periods(params: &Params) -> usize {
     } else {
         MAX_DEFAULT_PERIODS
     };
-    (p + STEADY_PERIODS)
-        .min(MAX_DEFAULT_PERIODS)
-        .max(2 * STEADY_PERIODS)
+    (p + STEADY_PERIODS).clamp(2 * STEADY_PERIODS, MAX_DEFAULT_PERIODS)
 }
 
 /// Simulate from `opts.initial` with classic RK4 (kinks located when b > 0).
