@@ -1,15 +1,166 @@
-//! `strutt margin` (placeholder until its solver lands; exits 2 with a clear message).
-use crate::common::CliError;
+//! `strutt margin`: parametric-resonance margin check over the operating speed range.
+use crate::common::{CaseArgs, CliError, Provenance, to_json};
+use serde::Serialize;
+use std::fmt::Write as _;
+use strutt_report::ReportError;
+use strutt_report::margin::{MarginReport, margin_check};
 
-/// Arguments of `strutt margin`.
+/// Check the parametric-resonance margin over the operating speed range.
+///
+/// The range is `[margin] rpm_range` (pinion rpm, converted to Ω with the [gear] data),
+/// `[margin] omega_range`, or the operating point alone. Reported: the minimum stability
+/// margin 1 − ρ over the range (dense Floquet samples, worst one refined); the distance in
+/// Ω from the range to the nearest unstable Ω on each side (edges of the tongues open at
+/// the case κ, traced as zeros of the boundary functions); the κ headroom at each
+/// operating speed (how much more stiffness variation before a tongue covers it); and the
+/// nearest tongue's order and type. Thresholds: [margin] min_margin (default 0.05),
+/// min_omega_distance (0.1, relative), min_kappa_headroom (0.1). Exit 0 when all pass,
+/// 1 when any fails, 2 on bad input.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Remaining arguments (ignored until the command is built).
-    #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
-    rest: Vec<String>,
+    #[command(flatten)]
+    case: CaseArgs,
+    /// Print the full result as JSON on stdout.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Serialize)]
+struct Out<'a> {
+    #[serde(flatten)]
+    provenance: Provenance<'a>,
+    #[serde(flatten)]
+    margin: &'a MarginReport,
 }
 
 /// Run.
-pub fn run(_args: Args) -> Result<u8, CliError> {
-    Err(CliError::Unavailable("margin"))
+pub fn run(args: Args) -> Result<u8, CliError> {
+    let case = args.case.resolve()?;
+    let m = margin_check(&case).map_err(|e| match e {
+        ReportError::Input(s) => CliError::Input(s),
+        ReportError::Numerical(s) => CliError::Numerical(s),
+    })?;
+    let code = if m.pass { 0 } else { 1 };
+    if args.json {
+        print!(
+            "{}",
+            to_json(&Out {
+                provenance: Provenance::of(&case, &args.case),
+                margin: &m,
+            })?
+        );
+    } else {
+        print!("{}", table(&case, &m));
+    }
+    Ok(code)
+}
+
+fn rpm(x: Option<f64>) -> String {
+    x.map_or_else(String::new, |r| format!(" ({r:.1} rpm)"))
+}
+
+/// The human-readable margin table.
+fn table(case: &strutt_model::Case, m: &MarginReport) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "case: {}   ζ = {}  κ = {}   operating range Ω ∈ [{:.6}, {:.6}]{}",
+        case.name,
+        m.zeta,
+        m.kappa,
+        m.range.omega[0],
+        m.range.omega[1],
+        m.range
+            .rpm
+            .map_or_else(String::new, |[a, b]| format!(" = {a:.1}–{b:.1} rpm"))
+    );
+    let w = &m.worst_margin;
+    let _ = writeln!(
+        s,
+        "worst margin      1 − ρ = {:.6} (ρ = {:.6}) at Ω = {:.6}{}, {} samples + refinement",
+        w.margin,
+        w.spectral_radius,
+        w.omega,
+        rpm(w.rpm),
+        w.samples
+    );
+    if m.open_tongues.is_empty() {
+        let _ = writeln!(
+            s,
+            "open tongues      none at κ = {} (searched orders ≤ {}, Ω ∈ [{:.4}, {:.4}])",
+            m.kappa, m.search.1, m.search.0[0], m.search.0[1]
+        );
+    }
+    for t in &m.open_tongues {
+        let _ = writeln!(
+            s,
+            "open tongue       n = {} ({:?}): unstable for Ω ∈ [{:.6}, {:.6}], opens at κ = {:.6}{}",
+            t.order,
+            t.kind,
+            t.omega[0],
+            t.omega[1],
+            t.critical_kappa,
+            if t.overlaps_range { "  ← overlaps the range" } else { "" }
+        );
+    }
+    for (name, side) in [("below", &m.below), ("above", &m.above)] {
+        match side {
+            Some(d) => {
+                let _ = writeln!(
+                    s,
+                    "unstable {name}    Ω = {:.6}{} (tongue n = {}, {:?}): distance {:.6} absolute, {:.2} % relative",
+                    d.edge_omega,
+                    rpm(d.edge_rpm),
+                    d.order,
+                    d.kind,
+                    d.absolute,
+                    100.0 * d.relative
+                );
+            }
+            None => {
+                let _ = writeln!(s, "unstable {name}    none found");
+            }
+        }
+    }
+    let _ = writeln!(s, "κ headroom (boundary κ at each operating speed minus κ = {}):", m.kappa);
+    let step = (m.headroom.len() / 10).max(1);
+    for (i, h) in m.headroom.iter().enumerate() {
+        if i % step != 0 && i + 1 != m.headroom.len() {
+            continue;
+        }
+        let _ = writeln!(
+            s,
+            "  Ω = {:.6}{}  boundary κ = {}  headroom {}{}",
+            h.omega,
+            rpm(h.rpm),
+            h.boundary_kappa
+                .map_or_else(|| "> 1 (no tongue)".into(), |k| format!("{k:.6}")),
+            if h.lower_bound { "≥ " } else { "" },
+            format_args!("{:.6}", h.headroom)
+        );
+    }
+    let n = &m.nearest;
+    let _ = writeln!(
+        s,
+        "nearest tongue    n = {} ({:?}, centre Ω = 2/n = {:.6}){}: {}",
+        n.order,
+        n.kind,
+        n.centre_omega,
+        n.critical_kappa
+            .map_or_else(String::new, |k| format!(", opens at κ = {k:.6}")),
+        n.reason
+    );
+    let _ = writeln!(s, "checks");
+    for c in &m.checks {
+        let _ = writeln!(
+            s,
+            "  {:<4} {:<62} {:>14}  (required ≥ {})",
+            if c.pass { "ok" } else { "FAIL" },
+            c.name,
+            c.value.map_or_else(|| "∞ (none)".into(), |v| format!("{v:.6}")),
+            c.threshold
+        );
+    }
+    let _ = writeln!(s, "{}", if m.pass { "PASS" } else { "FAIL" });
+    s
 }

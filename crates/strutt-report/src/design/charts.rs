@@ -1,0 +1,350 @@
+//! The report's charts, built from result structs (maps from `strutt_map::chart`, the time
+//! response from `figures::simulate`).
+
+use super::results::{CurvePoint, Results, StudyCurve};
+use crate::figures::decimate_minmax;
+use crate::figures::simulate::simulation_charts;
+use crate::margin::OperatingRange;
+use strutt_hb::Frc;
+use strutt_map::StabilityMap;
+use strutt_map::chart::{OperatingPoint, heat_map, ince_strutt_pair};
+use strutt_model::Case;
+use strutt_plot::{
+    Chart, LegendPosition, LineChart, LineStyle, Marker, MarkerShape, Panels, Series, VLine, XBand,
+};
+use strutt_sim::Simulation;
+
+fn band(range: &OperatingRange) -> Option<XBand> {
+    let [a, b] = range.omega;
+    (b > a).then(|| XBand {
+        x_min: a,
+        x_max: b,
+        label: Some(match range.rpm {
+            Some([r0, r1]) => format!("operating range {r0:.0}–{r1:.0} rpm"),
+            None => "operating range".into(),
+        }),
+    })
+}
+
+/// The stability charts: damped Ω × κ map, the Ince–Strutt pair, the Ω × ζ map.
+pub fn maps(
+    case: &Case,
+    range: &OperatingRange,
+    damped: &StabilityMap,
+    undamped: &StabilityMap,
+    zmap: &StabilityMap,
+    kappa: f64,
+) -> Vec<(String, Chart)> {
+    let p = &case.params;
+    let op_k = OperatingPoint {
+        omega: p.omega,
+        y: kappa,
+        label: format!("operating point Ω = {}, κ = {}", p.omega, kappa),
+    };
+    let op_z = OperatingPoint {
+        omega: p.omega,
+        y: p.zeta,
+        label: format!("operating point Ω = {}, ζ = {}", p.omega, p.zeta),
+    };
+    let mut hk = heat_map(
+        damped,
+        &format!("{}: stability over (Ω, κ), ζ = {}", case.name, p.zeta),
+        Some(&op_k),
+    );
+    hk.bands.extend(band(range));
+    let mut hu = heat_map(undamped, "undamped, ζ = 0", Some(&op_k));
+    hu.bands.extend(band(range));
+    let mut hd = hk.clone();
+    hd.title = format!("damped, ζ = {}", p.zeta);
+    let pair = ince_strutt_pair(
+        hu,
+        hd,
+        &format!("{}: Ince–Strutt chart, undamped and damped", case.name),
+    );
+    let mut hz = heat_map(
+        zmap,
+        &format!("{}: stability over (Ω, ζ), κ = {}", case.name, kappa),
+        Some(&op_z),
+    );
+    hz.bands.extend(band(range));
+    vec![
+        ("map_omega_kappa".into(), Chart::Heat(hk)),
+        ("ince_strutt".into(), Chart::Panels(pair)),
+        ("map_omega_zeta".into(), Chart::Heat(hz)),
+    ]
+}
+
+/// The time-response charts of the operating point, and the start-up transients of the
+/// damping study overlaid.
+pub fn time_charts(case: &Case, sim: &Simulation, zeta_sims: &[Simulation]) -> Vec<(String, Chart)> {
+    let mut out: Vec<(String, Chart)> = simulation_charts(sim, &case.name)
+        .into_iter()
+        .filter(|(stem, _)| *stem != "v_time")
+        .map(|(stem, c)| (format!("sim_{stem}"), c))
+        .collect();
+    // Start-up of each ζ: the first 3 settling times of the slowest, or 300 time units.
+    let end = zeta_sims
+        .iter()
+        .filter_map(|s| s.metrics.settling_time)
+        .fold(0.0f64, f64::max)
+        .clamp(50.0, 300.0)
+        * 1.2;
+    let series = zeta_sims
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            let h = &s.history;
+            let n = h.tau.partition_point(|&t| t <= end);
+            Series {
+                name: format!("ζ = {}", s.params.zeta),
+                points: decimate_minmax(&h.tau[..n], &h.x[..n], 3000),
+                style: LineStyle::Solid,
+                color: Some(i),
+            }
+        })
+        .collect();
+    out.push((
+        "startup_zeta".into(),
+        Chart::Line(LineChart {
+            title: format!("{}: start-up transient for each damping ratio (Ω = {})", case.name, case.params.omega),
+            x_label: "τ = ω_n t (non-dimensional time)".into(),
+            y_label: "x = u / l_c (non-dimensional)".into(),
+            series,
+            legend: LegendPosition::LowerRight,
+            ..Default::default()
+        }),
+    ));
+    out
+}
+
+fn curve_series(name: &str, pts: &[CurvePoint], color: usize) -> Vec<Series> {
+    let stable: Vec<(f64, f64)> = pts
+        .iter()
+        .map(|c| (c.omega, if c.stable { c.amplitude } else { f64::NAN }))
+        .collect();
+    let mut v = vec![Series {
+        name: name.into(),
+        points: stable,
+        style: LineStyle::Solid,
+        color: Some(color),
+    }];
+    if pts.iter().any(|c| !c.stable && c.amplitude.is_finite()) {
+        // Unstable orbits: dashed, joined to their stable neighbours.
+        let n = pts.len();
+        let unstable: Vec<(f64, f64)> = (0..n)
+            .map(|i| {
+                let near = !pts[i].stable
+                    || (i > 0 && !pts[i - 1].stable)
+                    || (i + 1 < n && !pts[i + 1].stable);
+                (pts[i].omega, if near { pts[i].amplitude } else { f64::NAN })
+            })
+            .collect();
+        v.push(Series {
+            name: format!("{name} (unstable orbit)"),
+            points: unstable,
+            style: LineStyle::Dashed,
+            color: Some(color),
+        });
+    }
+    v
+}
+
+/// The steady-state response over the operating range.
+pub fn steady_charts(case: &Case, r: &Results) -> Vec<(String, Chart)> {
+    let s = &r.steady_state;
+    if s.range_curve.len() < 2 {
+        return vec![];
+    }
+    let mut markers = vec![];
+    if let Some(h) = &s.hb {
+        markers.push(Marker {
+            x: h.omega,
+            y: h.amplitude,
+            label: Some(format!("operating point, amplitude {:.4}", h.amplitude)),
+            shape: MarkerShape::Diamond,
+            color: None,
+        });
+    }
+    let x_label = match r.drive.range.rpm {
+        Some([a, b]) => format!(
+            "Ω = ω_e/ω_n  (pinion {a:.0} rpm at Ω = {:.4}, {b:.0} rpm at Ω = {:.4})",
+            r.drive.range.omega[0], r.drive.range.omega[1]
+        ),
+        None => "Ω = ω_e/ω_n".into(),
+    };
+    vec![(
+        "frc_range".into(),
+        Chart::Line(LineChart {
+            title: format!("{}: steady-state amplitude over the operating range (harmonic balance)", case.name),
+            x_label,
+            y_label: "amplitude (half peak-to-peak of x)".into(),
+            series: curve_series("zero backlash", &s.range_curve, 0),
+            markers,
+            ..Default::default()
+        }),
+    )]
+}
+
+fn study_curves_chart(case: &Case, r: &Results, curves: &[StudyCurve], sym: &str, fixed: String) -> Chart {
+    let series = curves
+        .iter()
+        .enumerate()
+        .flat_map(|(i, c)| curve_series(&format!("{sym} = {}", c.value), &c.points, i))
+        .collect();
+    Chart::Line(LineChart {
+        title: format!("{}: steady-state amplitude against Ω for each {sym} ({fixed})", case.name),
+        x_label: "Ω = ω_e/ω_n (mesh / natural frequency)".into(),
+        y_label: "amplitude (half peak-to-peak of x), log scale".into(),
+        log_y: true,
+        series,
+        vlines: vec![VLine {
+            x: r.params.omega,
+            label: Some(format!("operating Ω = {}", r.params.omega)),
+        }],
+        legend: LegendPosition::UpperLeft,
+        ..Default::default()
+    })
+}
+
+fn bars(title: &str, x_label: &str, y_label: &str, pts: Vec<(f64, f64)>, color: usize) -> Chart {
+    Chart::Line(LineChart {
+        title: title.into(),
+        x_label: x_label.into(),
+        y_label: y_label.into(),
+        series: vec![Series {
+            name: String::new(),
+            points: pts,
+            style: LineStyle::Solid,
+            color: Some(color),
+        }],
+        markers: vec![],
+        legend: LegendPosition::Hidden,
+        ..Default::default()
+    })
+}
+
+fn with_points(mut c: Chart) -> Chart {
+    if let Chart::Line(l) = &mut c {
+        let pts = l.series[0].points.clone();
+        l.markers = pts
+            .iter()
+            .filter(|p| p.1.is_finite())
+            .map(|&(x, y)| Marker {
+                x,
+                y,
+                label: None,
+                shape: MarkerShape::Circle,
+                color: l.series[0].color,
+            })
+            .collect();
+    }
+    c
+}
+
+/// The parametric-study charts.
+pub fn study_charts(case: &Case, r: &Results) -> Vec<(String, Chart)> {
+    let st = &r.studies;
+    let mut out = Vec::new();
+    for (stem, rows, sym, label) in [
+        ("study_zeta", &st.zeta, "ζ", "ζ (damping ratio)"),
+        ("study_kappa", &st.kappa, "κ", "κ (stiffness variation)"),
+    ] {
+        if rows.is_empty() {
+            continue;
+        }
+        let settle: Vec<(f64, f64)> = rows
+            .iter()
+            .map(|x| (x.value, x.settling_time.unwrap_or(f64::NAN)))
+            .collect();
+        let amp: Vec<(f64, f64)> = rows.iter().map(|x| (x.value, x.steady_amplitude)).collect();
+        let marg: Vec<(f64, f64)> = rows.iter().map(|x| (x.value, x.margin)).collect();
+        let panels = Panels {
+            title: format!("{}: parametric study over {sym} at Ω = {} (RK4 and Floquet)", case.name, r.params.omega),
+            columns: 3,
+            charts: vec![
+                with_points(bars("settling time", label, "settling time τ_s (2 % band)", settle, 0)),
+                with_points(bars("steady-state amplitude", label, "half peak-to-peak of x", amp, 1)),
+                with_points(bars("stability margin", label, "1 − ρ", marg, 2)),
+            ],
+        };
+        out.push((stem.to_string(), Chart::Panels(panels)));
+    }
+    if !st.zeta_curves.is_empty() {
+        out.push((
+            "frc_wide_zeta".into(),
+            study_curves_chart(case, r, &st.zeta_curves, "ζ", format!("κ₁ = {}", r.drive.kappa1)),
+        ));
+    }
+    if !st.kappa_curves.is_empty() {
+        out.push((
+            "frc_wide_kappa".into(),
+            study_curves_chart(case, r, &st.kappa_curves, "κ", format!("ζ = {}", r.params.zeta)),
+        ));
+    }
+    out
+}
+
+/// The backlash comparison: response curves with and without backlash.
+pub fn backlash_charts(case: &Case, r: &Results, frc: &Frc) -> Vec<(String, Chart)> {
+    let Some(c) = &r.backlash.comparison else {
+        return vec![];
+    };
+    let lin: Vec<(f64, f64)> = frc.linear.iter().map(|q| (q.omega, q.amplitude)).collect();
+    let pts: Vec<CurvePoint> = frc
+        .points
+        .iter()
+        .map(|q| CurvePoint {
+            omega: q.omega,
+            amplitude: q.amplitude,
+            stable: q.stable,
+        })
+        .collect();
+    let mut series = vec![Series {
+        name: "zero backlash (pre-loaded drive)".into(),
+        points: lin,
+        style: LineStyle::Solid,
+        color: Some(0),
+    }];
+    series.extend(curve_series(&format!("backlash b̄ = {}", c.backlash), &pts, 1));
+    let mut markers: Vec<Marker> = c
+        .folds
+        .iter()
+        .map(|f| Marker {
+            x: f.omega,
+            y: f.amplitude,
+            label: Some(format!("fold Ω = {:.4}", f.omega)),
+            shape: MarkerShape::Triangle,
+            color: Some(5),
+        })
+        .collect();
+    markers.extend(c.grazing.iter().map(|g| Marker {
+        x: g.omega,
+        y: g.amplitude,
+        label: None,
+        shape: MarkerShape::Cross,
+        color: Some(3),
+    }));
+    let bands = c
+        .contact_loss
+        .iter()
+        .enumerate()
+        .map(|(i, w)| XBand {
+            x_min: w[0],
+            x_max: w[1],
+            label: (i == 0).then(|| "teeth separate".to_string()),
+        })
+        .collect();
+    vec![(
+        "backlash_frc".into(),
+        Chart::Line(LineChart {
+            title: format!("{}: zero backlash vs conventional pair with backlash b̄ = {}", case.name, c.backlash),
+            x_label: "Ω = ω_e/ω_n (mesh / natural frequency)".into(),
+            y_label: "amplitude (half peak-to-peak of x)".into(),
+            series,
+            markers,
+            bands,
+            legend: LegendPosition::UpperRight,
+            ..Default::default()
+        }),
+    )]
+}

@@ -1,0 +1,653 @@
+//! The design report of one case: every section computed by the owning solver crate
+//! (`strutt-floquet`, `strutt-map`, `strutt-sim`, `strutt-hb`), gathered into [`Results`]
+//! (written as `results.json`), the charts, and a [`Doc`] rendered to Markdown and HTML
+//! whose every number is read from [`Results`].
+
+mod charts;
+pub mod results;
+mod text;
+
+use crate::doc::Doc;
+use crate::error::ReportError;
+use crate::margin::{self, OperatingRange, margin_check, stability_params};
+use rayon::prelude::*;
+pub use results::*;
+use strutt_floquet::{FloquetOptions, analyze};
+use strutt_hb::{FrcOptions, ResponseOptions, frequency_response, periodic_response};
+use strutt_map::{Axis, MapSpec, StabilityMap};
+use strutt_model::{Case, MeshStiffness, Params};
+use strutt_plot::Chart;
+use strutt_sim::metrics::compute_metrics;
+use strutt_sim::{SimOptions, Simulation, simulate};
+
+/// Default damping ratios of the parametric study (the article's table).
+pub const DEFAULT_ZETA_VALUES: [f64; 4] = [0.02, 0.05, 0.10, 0.15];
+/// Default stiffness variations of the parametric study (the article's table).
+pub const DEFAULT_KAPPA_VALUES: [f64; 4] = [0.0, 0.05, 0.2, 0.4];
+/// Ω × κ map grid (Ω points, κ points): enough to show tongues 1–6, fast on 2 cores.
+pub const MAP_OMEGA_KAPPA: (usize, usize) = (241, 81);
+/// Ω × ζ map grid.
+pub const MAP_OMEGA_ZETA: (usize, usize) = (241, 61);
+/// Largest κ of the Ω × κ maps.
+pub const MAP_KAPPA_MAX: f64 = 0.6;
+/// Points of the wide Ω sweeps of the studies (log-spaced).
+pub const SWEEP_POINTS: usize = 241;
+/// Upper end of the wide Ω sweeps (above the primary tongue Ω ≈ 2).
+pub const SWEEP_OMEGA_MAX: f64 = 3.0;
+/// Points of the response curve over the operating range.
+pub const RANGE_POINTS: usize = 101;
+/// Settling bands reported besides the case's (fractions of the steady peak-to-peak).
+pub const SETTLING_BANDS: [f64; 3] = [0.01, 0.02, 0.05];
+/// Default Ω window of the backlash comparison (around the primary STE resonance Ω = 1).
+pub const BACKLASH_WINDOW: [f64; 2] = [0.5, 1.6];
+
+/// A computed report: the results, the figures (file stem, chart) and the document.
+#[derive(Debug, Clone)]
+pub struct Report {
+    /// Everything the report states.
+    pub results: Results,
+    /// Figures by file stem.
+    pub figures: Vec<(String, Chart)>,
+    /// The document.
+    pub doc: Doc,
+}
+
+fn options_of(case: &Case) -> ReportOptions {
+    let r = case.file.report.clone().unwrap_or_default();
+    ReportOptions {
+        zeta_values: r.zeta_values.unwrap_or_else(|| DEFAULT_ZETA_VALUES.to_vec()),
+        kappa_values: r.kappa_values.unwrap_or_else(|| DEFAULT_KAPPA_VALUES.to_vec()),
+        backlash: r.backlash,
+        map_omega_kappa: MAP_OMEGA_KAPPA,
+        map_omega_zeta: MAP_OMEGA_ZETA,
+        sweep_points: SWEEP_POINTS,
+    }
+}
+
+fn num(e: impl std::fmt::Display, what: &str) -> ReportError {
+    ReportError::Numerical(format!("{what}: {e}"))
+}
+
+fn with_kappa(p: &Params, k: f64) -> Option<Params> {
+    match p.stiffness {
+        MeshStiffness::Cosine { phase, .. } => Some(Params {
+            stiffness: MeshStiffness::Cosine { kappa: k, phase },
+            ..p.clone()
+        }),
+        _ => None,
+    }
+}
+
+fn sim_options(case: &Case) -> SimOptions {
+    let s = case.file.simulate.clone().unwrap_or_default();
+    SimOptions {
+        tau_end: s.tau_end,
+        step: s.step,
+        initial: s.initial.unwrap_or([0.0, 0.0]),
+        settle_fraction: s
+            .settle_fraction
+            .unwrap_or(SimOptions::default().settle_fraction),
+    }
+}
+
+fn run_sim(p: &Params, o: &SimOptions) -> Result<Simulation, ReportError> {
+    simulate(p, o).map_err(|e| num(e, &format!("RK4 simulation at ζ = {}, Ω = {}", p.zeta, p.omega)))
+}
+
+fn hb_point(p: &Params) -> Option<HbPoint> {
+    let r = periodic_response(p, &ResponseOptions::default()).ok()?;
+    Some(HbPoint {
+        omega: r.omega,
+        harmonics: r.harmonics,
+        mean: r.mean,
+        min: r.min,
+        max: r.max,
+        amplitude: r.amplitude,
+        rms: r.rms,
+        harmonic_amplitudes: r.harmonic_amplitudes.iter().take(6).map(|h| h.amplitude).collect(),
+        truncation_error: r.truncation_error,
+        mean_force_residual: r.mean_force_residual,
+        spectral_radius: r.stability.spectral_radius,
+        stable: r.stability.stable,
+    })
+}
+
+/// HB amplitude curve over `omegas` (parallel over points, results in order).
+fn curve(p: &Params, omegas: &[f64]) -> Vec<CurvePoint> {
+    omegas
+        .par_iter()
+        .map(|&w| {
+            let q = p.with_omega(w);
+            match periodic_response(&q, &ResponseOptions::default()) {
+                Ok(r) => CurvePoint {
+                    omega: w,
+                    amplitude: r.amplitude,
+                    stable: r.stability.stable,
+                },
+                Err(_) => CurvePoint {
+                    omega: w,
+                    amplitude: f64::NAN,
+                    stable: false,
+                },
+            }
+        })
+        .collect()
+}
+
+fn log_grid(lo: f64, hi: f64, n: usize) -> Vec<f64> {
+    let (a, b) = (lo.ln(), hi.ln());
+    (0..n)
+        .map(|i| {
+            if i + 1 == n {
+                hi
+            } else {
+                (a + (b - a) * i as f64 / (n - 1) as f64).exp()
+            }
+        })
+        .collect()
+}
+
+fn map_of(spec: &MapSpec) -> Result<StabilityMap, ReportError> {
+    strutt_map::compute(spec, &|| {}).map_err(|e| num(e, "stability map"))
+}
+
+fn summary(map: &StabilityMap, spec: &MapSpec, figure: &str, fixed: f64) -> MapSummary {
+    MapSummary {
+        figure: figure.into(),
+        plane: spec.kind.y_key().replace("kappa", "omega_kappa").replace("zeta", "omega_zeta"),
+        omega: (spec.x.min, spec.x.max, spec.x.n),
+        y: (spec.y.min, spec.y.max, spec.y.n),
+        fixed,
+        stable_fraction: map.raster.stable_fraction(),
+        liouville_residual_max: map.raster.liouville_residual_max,
+        critical: map
+            .tongues
+            .critical
+            .iter()
+            .map(|c| CriticalPoint {
+                order: c.order,
+                kind: c.kind,
+                value: c.y,
+                omega: c.omega,
+            })
+            .collect(),
+        closed: map.tongues.closed.clone(),
+    }
+}
+
+/// Build the design report of `case` (pure: computes, returns data; nothing is written).
+/// `progress` is told the name of each stage as it starts.
+pub fn build(case: &Case, progress: &dyn Fn(&str)) -> Result<Report, ReportError> {
+    let opts = options_of(case);
+    let p = &case.params;
+    let fl = FloquetOptions::default();
+    let mut missing = Vec::new();
+    let range: OperatingRange = margin::operating_range(case)?;
+    let conv = case.conversion.as_ref();
+
+    // 1. The drive.
+    let forcing = p
+        .ste
+        .iter()
+        .map(|h| {
+            let n = h.order as f64;
+            ForcingTerm {
+                order: h.order,
+                eta: h.amplitude,
+                phase: h.phase,
+                forcing: h.amplitude * n * n * p.omega * p.omega,
+                forcing_article: h.amplitude * p.omega * p.omega,
+            }
+        })
+        .collect();
+    let drive = Drive {
+        period: p.period(),
+        kappa1: p.stiffness.kappa1(),
+        stiffness: stiffness_text(&p.stiffness),
+        stiffness_bounds: p.stiffness.bounds(),
+        forcing,
+        n_squared_matters: p.ste.iter().any(|h| h.order > 1 && h.amplitude > 0.0),
+        gear: case.file.gear.clone(),
+        conversion_table: conv.map(|c| c.table()).unwrap_or_default(),
+        mesh_hz: conv.map(|c| c.mesh_hz(p.omega)),
+        pinion_rpm: conv.map(|c| c.rpm_from_omega(p.omega)),
+        gear_rpm: conv.map(|c| c.rpm_from_omega(p.omega) / c.ratio),
+        range_mesh_hz: conv.map(|c| [c.mesh_hz(range.omega[0]), c.mesh_hz(range.omega[1])]),
+        range: range.clone(),
+    };
+
+    // 2. Stability at the operating point.
+    progress("Floquet stability at the operating point");
+    let sp = stability_params(p);
+    let floquet = analyze(&sp, &fl).map_err(|e| num(e, "Floquet analysis"))?;
+    let stability = Stability {
+        moduli: floquet.multipliers.iter().map(|m| m[0].hypot(m[1])).collect(),
+        det_exact: (-2.0 * p.zeta * p.period()).exp(),
+        decay_per_period: (-p.zeta * p.period()).exp(),
+        floquet,
+    };
+
+    // Margin check over the operating range (cosine stiffness only).
+    progress("margin check over the operating range");
+    let margin = match margin_check(case) {
+        Ok(m) => Some(m),
+        Err(ReportError::Input(e)) => {
+            missing.push(format!("margin check: {e}"));
+            None
+        }
+        Err(e) => return Err(e),
+    };
+
+    // 3. Stability maps.
+    progress("stability maps");
+    let x_lo = (0.8 * range.omega[0]).min(0.2);
+    let x_hi = (1.25 * range.omega[1]).max(4.0);
+    let (nx, nk) = opts.map_omega_kappa;
+    let mut maps = Vec::new();
+    let mut map_charts: Vec<(String, Chart)> = Vec::new();
+    let kappa_case = match p.stiffness {
+        MeshStiffness::Cosine { kappa, .. } => Some(kappa),
+        _ => None,
+    };
+    let study_kappa = opts
+        .kappa_values
+        .iter()
+        .copied()
+        .fold(kappa_case.unwrap_or(0.0), f64::max);
+    let mut open_at_study_kappa = Vec::new();
+    if let Some(kc) = kappa_case {
+        let kmax = MAP_KAPPA_MAX.max((1.25 * study_kappa).min(0.95));
+        let ax = Axis { min: x_lo, max: x_hi, n: nx };
+        let ay = Axis { min: 0.0, max: kmax, n: nk };
+        let damped = MapSpec::omega_kappa(ax, ay, sp.clone());
+        let undamped = MapSpec::omega_kappa(ax, ay, Params { zeta: 0.0, ..sp.clone() });
+        let (nz_x, nz) = opts.map_omega_zeta;
+        let zmax = (3.0 * p.zeta).max(0.2).min(1.0);
+        let zspec = MapSpec::omega_zeta(
+            Axis { min: x_lo, max: x_hi, n: nz_x },
+            Axis { min: 0.0, max: zmax, n: nz },
+            sp.clone(),
+        );
+        let (md, (mu, mz)) = rayon::join(
+            || map_of(&damped),
+            || rayon::join(|| map_of(&undamped), || map_of(&zspec)),
+        );
+        let (md, mu, mz) = (md?, mu?, mz?);
+        maps.push(summary(&md, &damped, "map_omega_kappa", p.zeta));
+        maps.push(summary(&mu, &undamped, "ince_strutt", 0.0));
+        maps.push(summary(&mz, &zspec, "map_omega_zeta", kc));
+        map_charts = charts::maps(case, &range, &md, &mu, &mz, kc);
+        let (sx, so, orders) = margin::search_window(range.omega);
+        open_at_study_kappa = margin::open_tongues(&sp, study_kappa, sx, so, &orders, range.omega)?;
+    } else {
+        missing.push(
+            "stability maps over (Ω, κ) need the cosine stiffness; this case has another shape".into(),
+        );
+    }
+    let maps = Maps {
+        maps,
+        open_at_study_kappa,
+        study_kappa,
+    };
+
+    // 4. Time response, and 6. the studies' simulations (in parallel).
+    progress("RK4 time responses");
+    let so = sim_options(case);
+    let mut sim_params: Vec<Params> = vec![p.clone()];
+    sim_params.extend(opts.zeta_values.iter().map(|&z| Params { zeta: z, ..p.clone() }));
+    let kappa_params: Vec<Params> = opts
+        .kappa_values
+        .iter()
+        .filter_map(|&k| with_kappa(p, k))
+        .collect();
+    if kappa_params.len() != opts.kappa_values.len() {
+        missing.push("the κ study needs the cosine stiffness".into());
+    }
+    sim_params.extend(kappa_params.iter().cloned());
+    let sims: Vec<Result<Simulation, ReportError>> =
+        sim_params.par_iter().map(|q| run_sim(q, &so)).collect();
+    let mut sims: Vec<Simulation> = sims.into_iter().collect::<Result<_, _>>()?;
+    let kappa_sims = sims.split_off(1 + opts.zeta_values.len());
+    let zeta_sims = sims.split_off(1);
+    let sim = sims.pop().expect("operating-point simulation");
+    let time_response = time_section(p, &sim);
+
+    // 5. Steady state by harmonic balance.
+    progress("harmonic-balance steady state");
+    let hb = hb_point(p);
+    if hb.is_none() {
+        missing.push(format!("harmonic-balance response at Ω = {} did not converge", p.omega));
+    }
+    let range_omegas: Vec<f64> = if range.omega[1] > range.omega[0] {
+        Axis { min: range.omega[0], max: range.omega[1], n: RANGE_POINTS }.values()
+    } else {
+        vec![range.omega[0]]
+    };
+    let range_curve = curve(p, &range_omegas);
+    let range_max = range_curve
+        .iter()
+        .filter(|c| c.amplitude.is_finite())
+        .max_by(|a, b| a.amplitude.total_cmp(&b.amplitude))
+        .copied();
+    let steady_state = SteadyState {
+        hb_vs_rk4_peak_to_peak: hb.as_ref().map(|h| {
+            let rk = time_response.steady.peak_to_peak;
+            (2.0 * h.amplitude - rk).abs() / rk.abs().max(f64::MIN_POSITIVE)
+        }),
+        hb,
+        range_curve,
+        range_max,
+    };
+
+    // 6. Parametric studies.
+    progress("parametric studies");
+    let row = |value: f64, s: &Simulation| -> Result<StudyRow, ReportError> {
+        let f = analyze(&stability_params(&s.params), &fl).map_err(|e| num(e, "Floquet analysis"))?;
+        Ok(StudyRow {
+            value,
+            settling_time: s.metrics.settling_time,
+            steady_amplitude: 0.5 * s.metrics.steady.peak_to_peak,
+            steady_mean: s.metrics.steady.mean,
+            spectral_radius: f.spectral_radius,
+            margin: f.margin,
+            verdict: f.verdict,
+        })
+    };
+    let zeta_rows = opts
+        .zeta_values
+        .iter()
+        .zip(&zeta_sims)
+        .map(|(&z, s)| row(z, s))
+        .collect::<Result<Vec<_>, _>>()?;
+    let kappa_rows = opts
+        .kappa_values
+        .iter()
+        .zip(&kappa_sims)
+        .map(|(&k, s)| row(k, s))
+        .collect::<Result<Vec<_>, _>>()?;
+    let sweep = log_grid(x_lo.min(0.5 * p.omega), SWEEP_OMEGA_MAX.max(1.2 * range.omega[1]), opts.sweep_points);
+    let zeta_curves: Vec<StudyCurve> = opts
+        .zeta_values
+        .iter()
+        .map(|&z| StudyCurve {
+            value: z,
+            points: curve(&Params { zeta: z, ..p.clone() }, &sweep),
+        })
+        .collect();
+    let kappa_curves: Vec<StudyCurve> = kappa_params
+        .iter()
+        .map(|q| StudyCurve {
+            value: q.stiffness.kappa1(),
+            points: curve(q, &sweep),
+        })
+        .collect();
+    let studies = Studies {
+        zeta: zeta_rows,
+        kappa: kappa_rows,
+        zeta_curves,
+        kappa_curves,
+    };
+
+    // 7. Backlash.
+    progress("conventional pair with backlash");
+    let (backlash, backlash_frc) = backlash_section(case, &opts, &mut missing);
+
+    // 8. Cross-check.
+    progress("cross-check");
+    let crosscheck = crosscheck_section(case, &mut missing);
+
+    let mut results = Results {
+        tool: "strutt",
+        version: strutt_model::VERSION,
+        case: case.name.clone(),
+        description: case.description.clone(),
+        params: p.clone(),
+        conversion: case.conversion.clone(),
+        options: opts,
+        drive,
+        stability,
+        maps,
+        time_response,
+        steady_state,
+        studies,
+        backlash,
+        crosscheck,
+        margin,
+        findings: vec![],
+        missing,
+    };
+    results.findings = text::findings(&results);
+
+    let mut figures = map_charts;
+    figures.extend(charts::time_charts(case, &sim, &zeta_sims));
+    figures.extend(charts::steady_charts(case, &results));
+    figures.extend(charts::study_charts(case, &results));
+    if let Some(f) = backlash_frc {
+        figures.extend(charts::backlash_charts(case, &results, &f));
+    }
+    let doc = text::document(&results, &figures);
+    Ok(Report {
+        results,
+        figures,
+        doc,
+    })
+}
+
+fn stiffness_text(s: &MeshStiffness) -> String {
+    match s {
+        MeshStiffness::Cosine { kappa, phase } => {
+            format!("cosine: k = 1 + κ cos(Ωτ + φ), κ = {kappa}, φ = {phase}")
+        }
+        MeshStiffness::Fourier { harmonics } => format!(
+            "Fourier series: k = 1 + Σ κ_j cos(jΩτ + φ_j), {}",
+            harmonics
+                .iter()
+                .map(|h| format!("κ_{} = {}", h.order, h.amplitude))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+        MeshStiffness::Rectangular {
+            contact_ratio,
+            stiffness_ratio,
+            phase,
+        } => format!(
+            "rectangular spur-mesh wave: ε_α = {contact_ratio}, k_s/k_d = {stiffness_ratio}, φ = {phase}"
+        ),
+    }
+}
+
+fn time_section(p: &Params, sim: &Simulation) -> TimeResponse {
+    let m = &sim.metrics;
+    let h = &sim.history;
+    let bands = SETTLING_BANDS
+        .iter()
+        .map(|&f| Settling {
+            fraction: f,
+            time: compute_metrics(p, h, f).settling_time,
+        })
+        .collect();
+    // Free-vibration amplitude of the start-up: the initial deviation from the periodic
+    // orbit, x(0) − x_p(0) and x'(0) − x_p'(0) (grid aligned with T).
+    let n = h.x.len() - 1;
+    let mpp = h.steps_per_period;
+    let envelope_estimate = (n >= mpp && p.zeta > 0.0).then(|| {
+        let dx = h.x[0] - h.x[n - mpp];
+        let dv = h.v[0] - h.v[n - mpp];
+        let wd = (1.0 - p.zeta * p.zeta).max(1e-12).sqrt();
+        let a0 = dx.hypot((dv + p.zeta * dx) / wd);
+        let band = m.settle_fraction * m.steady.peak_to_peak;
+        (a0 / band).ln().max(0.0) / p.zeta
+    });
+    let mut peaks: Vec<strutt_sim::SpectrumLine> = m
+        .spectrum
+        .windows(3)
+        .filter(|w| w[1].amplitude > w[0].amplitude && w[1].amplitude >= w[2].amplitude)
+        .map(|w| w[1])
+        .collect();
+    peaks.sort_by(|a, b| b.amplitude.total_cmp(&a.amplitude));
+    peaks.truncate(8);
+    let k = p.stiffness.kappa1();
+    TimeResponse {
+        tau_end: sim.options.tau_end.unwrap_or(0.0),
+        step: h.step,
+        steps_per_period: mpp,
+        initial: sim.options.initial,
+        settling_time: m.settling_time,
+        settle_fraction: m.settle_fraction,
+        settle_definition: m.settle_definition.clone(),
+        settling_bands: bands,
+        envelope_estimate,
+        settled: m.settled,
+        periodicity_residual: m.periodicity_residual,
+        steady: m.steady,
+        steady_amplitude: 0.5 * m.steady.peak_to_peak,
+        harmonics: m.harmonics.iter().take(7).copied().collect(),
+        spectrum_peaks: peaks,
+        overshoot: m.overshoot,
+        overshoot_ratio: m.overshoot_ratio,
+        mean_force_residual: m.mean_force_residual,
+        quasi_static_amplitude: p.fbar.abs() * k / (1.0 - k * k),
+    }
+}
+
+fn backlash_section(
+    case: &Case,
+    opts: &ReportOptions,
+    missing: &mut Vec<String>,
+) -> (Backlash, Option<strutt_hb::Frc>) {
+    let p = &case.params;
+    let b = match (opts.backlash, p.backlash > 0.0) {
+        (Some(b), _) => b,
+        (None, true) => p.backlash,
+        (None, false) => {
+            return (
+                Backlash {
+                    comparison: None,
+                    skipped: Some("no backlash configured: set `report.backlash` (b̄) in the case".into()),
+                },
+                None,
+            );
+        }
+    };
+    let frc_study = case.file.frc.clone().unwrap_or_default();
+    let window = [
+        frc_study.omega_min.unwrap_or(BACKLASH_WINDOW[0]),
+        frc_study.omega_max.unwrap_or(BACKLASH_WINDOW[1]),
+    ];
+    let pb = Params {
+        backlash: b,
+        ..p.clone()
+    };
+    let fo = FrcOptions::new(&pb, window[0], window[1]);
+    let frc = match frequency_response(&pb, &fo) {
+        Ok(f) => f,
+        Err(e) => {
+            missing.push(format!("backlash frequency-response curve: {e}"));
+            return (
+                Backlash {
+                    comparison: None,
+                    skipped: Some(format!("the harmonic-balance continuation failed: {e}")),
+                },
+                None,
+            );
+        }
+    };
+    let mark = |e: &strutt_hb::FrcEvent, what: String| FrcMark {
+        omega: e.point.omega,
+        amplitude: e.point.amplitude,
+        what,
+    };
+    let folds = frc.folds.iter().map(|e| mark(e, "fold (jump)".into())).collect();
+    let grazing = frc
+        .grazing
+        .iter()
+        .map(|e| {
+            mark(
+                e,
+                match e.grazing {
+                    Some(strutt_hb::GrazingKind::BackContact) => "back-side contact starts/stops".into(),
+                    _ => "contact loss starts/stops".into(),
+                },
+            )
+        })
+        .collect();
+    let pds = frc
+        .period_doublings
+        .iter()
+        .map(|e| mark(e, "period doubling (μ = −1)".into()))
+        .collect();
+    let mut contact_loss = Vec::new();
+    let mut start: Option<f64> = None;
+    let mut last = 0.0;
+    for q in &frc.points {
+        let sep = q.separated_fraction > 0.0;
+        match (sep, start) {
+            (true, None) => start = Some(q.omega),
+            (false, Some(s)) => {
+                contact_loss.push([s.min(last), s.max(last)]);
+                start = None;
+            }
+            _ => {}
+        }
+        last = q.omega;
+    }
+    if let Some(s) = start {
+        contact_loss.push([s.min(last), s.max(last)]);
+    }
+    let peak = frc
+        .points
+        .iter()
+        .max_by(|a, b| a.amplitude.total_cmp(&b.amplitude))
+        .map(|q| CurvePoint {
+            omega: q.omega,
+            amplitude: q.amplitude,
+            stable: q.stable,
+        });
+    let peak_zero_backlash = frc
+        .linear
+        .iter()
+        .max_by(|a, b| a.amplitude.total_cmp(&b.amplitude))
+        .map(|q| CurvePoint {
+            omega: q.omega,
+            amplitude: q.amplitude,
+            stable: true,
+        });
+    let operating_contact_clearance = periodic_response(&pb, &ResponseOptions::default())
+        .ok()
+        .map(|r| r.min - b);
+    let comparison = BacklashComparison {
+        backlash: b,
+        window,
+        harmonics: frc.harmonics,
+        complete: frc.complete,
+        outcome: format!("{:?}", frc.outcome),
+        folds,
+        grazing,
+        period_doublings: pds,
+        contact_loss,
+        peak,
+        peak_zero_backlash,
+        operating_contact_clearance,
+        bifurcation: None,
+    };
+    missing.push(
+        "bifurcation diagram of the backlash pair: not included in the report yet (run `strutt bifurcation` on the case)".into(),
+    );
+    (
+        Backlash {
+            comparison: Some(comparison),
+            skipped: None,
+        },
+        Some(frc),
+    )
+}
+
+fn crosscheck_section(_case: &Case, missing: &mut Vec<String>) -> CrossCheck {
+    missing.push("cross-check table: `strutt_sim::check` has not landed in this build".into());
+    CrossCheck {
+        rows: vec![],
+        pass: None,
+        skipped: Some("the cross-check library (`strutt_sim::check`) is not available in this build".into()),
+        report: None,
+    }
+}

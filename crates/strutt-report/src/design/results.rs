@@ -1,0 +1,411 @@
+//! The machine-readable content of a design report (`results.json`). Every number the
+//! report text states is a field here.
+
+use crate::margin::{MarginReport, OpenTongue, OperatingRange};
+use serde::Serialize;
+use strutt_floquet::{FloquetResult, Verdict};
+use strutt_map::TongueKind;
+use strutt_model::{Conversion, GearData, Params};
+use strutt_sim::{HarmonicAmplitude, SpectrumLine, SteadyStats};
+
+/// Provenance and everything the report states.
+#[derive(Debug, Clone, Serialize)]
+pub struct Results {
+    /// "strutt".
+    pub tool: &'static str,
+    /// Tool version.
+    pub version: &'static str,
+    /// Case name.
+    pub case: String,
+    /// Case description.
+    pub description: String,
+    /// Non-dimensional parameters of the operating point.
+    pub params: Params,
+    /// Physical conversion (with gear data).
+    pub conversion: Option<Conversion>,
+    /// Options of the report.
+    pub options: ReportOptions,
+    /// Section 1.
+    pub drive: Drive,
+    /// Section 2.
+    pub stability: Stability,
+    /// Section 3.
+    pub maps: Maps,
+    /// Section 4.
+    pub time_response: TimeResponse,
+    /// Section 5.
+    pub steady_state: SteadyState,
+    /// Section 6.
+    pub studies: Studies,
+    /// Section 7.
+    pub backlash: Backlash,
+    /// Section 8.
+    pub crosscheck: CrossCheck,
+    /// The margin check over the operating range (as `strutt margin`).
+    pub margin: Option<MarginReport>,
+    /// Section 9.
+    pub findings: Vec<Finding>,
+    /// What could not be computed, and why.
+    pub missing: Vec<String>,
+}
+
+/// Report options (resolved).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ReportOptions {
+    /// ζ values of the damping study.
+    pub zeta_values: Vec<f64>,
+    /// κ values of the stiffness study.
+    pub kappa_values: Vec<f64>,
+    /// Backlash b̄ of the conventional pair (None: section 7 skipped).
+    pub backlash: Option<f64>,
+    /// Ω × κ map grid (n_Ω, n_κ).
+    pub map_omega_kappa: (usize, usize),
+    /// Ω × ζ map grid (n_Ω, n_ζ).
+    pub map_omega_zeta: (usize, usize),
+    /// Points of the wide Ω sweeps of the studies.
+    pub sweep_points: usize,
+}
+
+/// One STE harmonic and its forcing amplitude.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ForcingTerm {
+    /// Order n.
+    pub order: u32,
+    /// η_n.
+    pub eta: f64,
+    /// Phase ψ_n.
+    pub phase: f64,
+    /// Forcing amplitude η_n n² Ω² (strutt) …
+    pub forcing: f64,
+    /// … and η_n Ω² as the article writes it (equal for n = 1).
+    pub forcing_article: f64,
+}
+
+/// Section 1: the drive.
+#[derive(Debug, Clone, Serialize)]
+pub struct Drive {
+    /// Excitation period T = 2π/Ω.
+    pub period: f64,
+    /// κ₁ (first stiffness harmonic).
+    pub kappa1: f64,
+    /// Stiffness description.
+    pub stiffness: String,
+    /// Bounds of k over a period.
+    pub stiffness_bounds: (f64, f64),
+    /// Forcing terms.
+    pub forcing: Vec<ForcingTerm>,
+    /// Whether the n² factor changes anything for this case (some STE order > 1).
+    pub n_squared_matters: bool,
+    /// The gear data, if given.
+    pub gear: Option<GearData>,
+    /// Conversion table rows (quantity, symbol, value, unit).
+    pub conversion_table: Vec<(String, String, f64, String)>,
+    /// Mesh frequency at the operating point (Hz).
+    pub mesh_hz: Option<f64>,
+    /// Pinion speed at the operating point (rpm).
+    pub pinion_rpm: Option<f64>,
+    /// Bull-gear speed at the operating point (rpm).
+    pub gear_rpm: Option<f64>,
+    /// Operating range.
+    pub range: OperatingRange,
+    /// Mesh frequencies of the range ends (Hz).
+    pub range_mesh_hz: Option<[f64; 2]>,
+}
+
+/// Section 2: Floquet stability at the operating point.
+#[derive(Debug, Clone, Serialize)]
+pub struct Stability {
+    /// The Floquet result (multipliers, ρ, margin, verdict, Liouville residual, …).
+    pub floquet: FloquetResult,
+    /// |μ| of each multiplier.
+    pub moduli: Vec<f64>,
+    /// e^{−2ζT}, the exact det Φ (Liouville).
+    pub det_exact: f64,
+    /// e^{−ζT}: |μ| of a complex pair.
+    pub decay_per_period: f64,
+}
+
+/// A critical point of a traced tongue.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CriticalPoint {
+    /// Order n.
+    pub order: u32,
+    /// Type.
+    pub kind: TongueKind,
+    /// Critical κ (Ω × κ) or ζ (Ω × ζ).
+    pub value: f64,
+    /// Ω of the tip.
+    pub omega: f64,
+}
+
+/// Summary of one stability map.
+#[derive(Debug, Clone, Serialize)]
+pub struct MapSummary {
+    /// Figure stem.
+    pub figure: String,
+    /// "omega_kappa" or "omega_zeta".
+    pub plane: String,
+    /// Ω axis [min, max, n].
+    pub omega: (f64, f64, usize),
+    /// y axis [min, max, n].
+    pub y: (f64, f64, usize),
+    /// ζ of the map (Ω × κ) or κ (Ω × ζ).
+    pub fixed: f64,
+    /// Fraction of stable grid points.
+    pub stable_fraction: f64,
+    /// Largest Liouville residual over the grid.
+    pub liouville_residual_max: f64,
+    /// Critical points of the traced tongues.
+    pub critical: Vec<CriticalPoint>,
+    /// Orders examined that do not open inside the map.
+    pub closed: Vec<u32>,
+}
+
+/// Section 3.
+#[derive(Debug, Clone, Serialize)]
+pub struct Maps {
+    /// Maps computed.
+    pub maps: Vec<MapSummary>,
+    /// Tongues open at κ = 0.4 (or the largest κ of the study) at the case ζ.
+    pub open_at_study_kappa: Vec<OpenTongue>,
+    /// That κ.
+    pub study_kappa: f64,
+}
+
+/// Settling time for one band.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Settling {
+    /// Band as a fraction of the steady peak-to-peak.
+    pub fraction: f64,
+    /// Settling time (None: not settled).
+    pub time: Option<f64>,
+}
+
+/// Section 4: time response by RK4.
+#[derive(Debug, Clone, Serialize)]
+pub struct TimeResponse {
+    /// End time.
+    pub tau_end: f64,
+    /// RK4 step.
+    pub step: f64,
+    /// Steps per excitation period.
+    pub steps_per_period: usize,
+    /// Initial state.
+    pub initial: [f64; 2],
+    /// Settling time with the case's band.
+    pub settling_time: Option<f64>,
+    /// The band.
+    pub settle_fraction: f64,
+    /// The definition.
+    pub settle_definition: String,
+    /// Settling times for other bands (1 %, 2 %, 5 %).
+    pub settling_bands: Vec<Settling>,
+    /// Envelope estimate τ = ln(|x(0) − x_p(0)| / band) / ζ of the free-vibration decay.
+    pub envelope_estimate: Option<f64>,
+    /// Last two periods agree.
+    pub settled: bool,
+    /// Periodicity residual.
+    pub periodicity_residual: f64,
+    /// Steady statistics (last period).
+    pub steady: SteadyStats,
+    /// Half peak-to-peak.
+    pub steady_amplitude: f64,
+    /// Harmonics a₀, A₁…A₆.
+    pub harmonics: Vec<HarmonicAmplitude>,
+    /// Largest spectral lines (local maxima), descending.
+    pub spectrum_peaks: Vec<SpectrumLine>,
+    /// Start-up overshoot.
+    pub overshoot: f64,
+    /// Overshoot / peak-to-peak.
+    pub overshoot_ratio: f64,
+    /// Mean-force identity residual.
+    pub mean_force_residual: f64,
+    /// Quasi-static estimate of the half peak-to-peak from the stiffness modulation alone,
+    /// F̄ κ / (1 − κ²) (the half range of F̄ / (1 + κ cos θ)).
+    pub quasi_static_amplitude: f64,
+}
+
+/// The harmonic-balance periodic response at one point.
+#[derive(Debug, Clone, Serialize)]
+pub struct HbPoint {
+    /// Ω.
+    pub omega: f64,
+    /// H.
+    pub harmonics: usize,
+    /// Mean.
+    pub mean: f64,
+    /// min x.
+    pub min: f64,
+    /// max x.
+    pub max: f64,
+    /// Half peak-to-peak.
+    pub amplitude: f64,
+    /// RMS about the mean.
+    pub rms: f64,
+    /// First harmonic amplitudes (k = 1..).
+    pub harmonic_amplitudes: Vec<f64>,
+    /// Truncation estimate.
+    pub truncation_error: f64,
+    /// Mean-force residual.
+    pub mean_force_residual: f64,
+    /// Floquet ρ of the orbit.
+    pub spectral_radius: f64,
+    /// Stable.
+    pub stable: bool,
+}
+
+/// One point of a response curve.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct CurvePoint {
+    /// Ω.
+    pub omega: f64,
+    /// Half peak-to-peak.
+    pub amplitude: f64,
+    /// Floquet-stable orbit.
+    pub stable: bool,
+}
+
+/// Section 5.
+#[derive(Debug, Clone, Serialize)]
+pub struct SteadyState {
+    /// HB at the operating point.
+    pub hb: Option<HbPoint>,
+    /// |HB − RK4| / RK4 of the peak-to-peak.
+    pub hb_vs_rk4_peak_to_peak: Option<f64>,
+    /// Response over the operating range (HB).
+    pub range_curve: Vec<CurvePoint>,
+    /// Largest amplitude over the range and its Ω.
+    pub range_max: Option<CurvePoint>,
+}
+
+/// One row of a parametric study.
+#[derive(Debug, Clone, Serialize)]
+pub struct StudyRow {
+    /// ζ or κ.
+    pub value: f64,
+    /// Settling time (case band).
+    pub settling_time: Option<f64>,
+    /// Steady half peak-to-peak (RK4).
+    pub steady_amplitude: f64,
+    /// Steady mean (RK4).
+    pub steady_mean: f64,
+    /// ρ at the operating point.
+    pub spectral_radius: f64,
+    /// 1 − ρ.
+    pub margin: f64,
+    /// Verdict.
+    pub verdict: Verdict,
+}
+
+/// A response curve over the wide Ω sweep for one study value.
+#[derive(Debug, Clone, Serialize)]
+pub struct StudyCurve {
+    /// ζ or κ.
+    pub value: f64,
+    /// Points.
+    pub points: Vec<CurvePoint>,
+}
+
+/// Section 6.
+#[derive(Debug, Clone, Serialize)]
+pub struct Studies {
+    /// Damping study at the operating point.
+    pub zeta: Vec<StudyRow>,
+    /// Stiffness-variation study.
+    pub kappa: Vec<StudyRow>,
+    /// Amplitude against Ω for each ζ (HB).
+    pub zeta_curves: Vec<StudyCurve>,
+    /// Amplitude against Ω for each κ (HB).
+    pub kappa_curves: Vec<StudyCurve>,
+}
+
+/// A special point of the backlash response curve.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FrcMark {
+    /// Ω.
+    pub omega: f64,
+    /// Half peak-to-peak.
+    pub amplitude: f64,
+    /// What it is.
+    pub what: String,
+}
+
+/// The conventional pair with backlash.
+#[derive(Debug, Clone, Serialize)]
+pub struct BacklashComparison {
+    /// b̄.
+    pub backlash: f64,
+    /// Ω window of the response curves.
+    pub window: [f64; 2],
+    /// Harmonics used.
+    pub harmonics: usize,
+    /// Whether continuation traced the whole window.
+    pub complete: bool,
+    /// How continuation ended.
+    pub outcome: String,
+    /// Folds (jumps).
+    pub folds: Vec<FrcMark>,
+    /// Grazing (contact loss / back contact) points.
+    pub grazing: Vec<FrcMark>,
+    /// Period doublings.
+    pub period_doublings: Vec<FrcMark>,
+    /// Ω intervals where the curve's orbits lose contact.
+    pub contact_loss: Vec<[f64; 2]>,
+    /// Peak amplitude with backlash and its Ω.
+    pub peak: Option<CurvePoint>,
+    /// Peak amplitude of the zero-backlash curve and its Ω.
+    pub peak_zero_backlash: Option<CurvePoint>,
+    /// At the operating point with backlash: min x − b̄ (> 0: the teeth never separate).
+    pub operating_contact_clearance: Option<f64>,
+    /// Bifurcation diagram summary (if computed).
+    pub bifurcation: Option<String>,
+}
+
+/// Section 7.
+#[derive(Debug, Clone, Serialize)]
+pub struct Backlash {
+    /// The comparison, if configured and computed.
+    pub comparison: Option<BacklashComparison>,
+    /// Why not, otherwise.
+    pub skipped: Option<String>,
+}
+
+/// Section 8.
+#[derive(Debug, Clone, Serialize)]
+pub struct CrossCheck {
+    /// The check table (rows of quantity, value A, value B, difference, tolerance, pass).
+    pub rows: Vec<Vec<String>>,
+    /// All pass.
+    pub pass: Option<bool>,
+    /// Why it is empty.
+    pub skipped: Option<String>,
+    /// The full check report as JSON (from `strutt_sim::check`).
+    pub report: Option<serde_json::Value>,
+}
+
+/// How a claim fares.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Assessment {
+    /// Supported by the numbers as stated.
+    Holds,
+    /// Supported only with the stated qualification.
+    Qualified,
+    /// Contradicted by the numbers.
+    DoesNotHold,
+    /// A design statement of this analysis (not an article claim).
+    Statement,
+}
+
+/// One finding.
+#[derive(Debug, Clone, Serialize)]
+pub struct Finding {
+    /// Short id.
+    pub id: String,
+    /// The claim or statement.
+    pub claim: String,
+    /// Assessment.
+    pub assessment: Assessment,
+    /// The evidence, with the numbers.
+    pub evidence: Vec<String>,
+}

@@ -1,0 +1,722 @@
+//! The report text and the findings, written from [`Results`] only (every number printed
+//! here is a field of `results.json`).
+
+use super::results::*;
+use crate::doc::Doc;
+use strutt_map::TongueKind;
+use strutt_plot::Chart;
+
+/// A number with 4 significant digits (scientific outside [1e-3, 1e5)).
+pub fn g(x: f64) -> String {
+    if !x.is_finite() {
+        return if x.is_nan() { "n/a".into() } else { format!("{x}") };
+    }
+    if x == 0.0 {
+        return "0".into();
+    }
+    let a = x.abs();
+    if (1e-3..1e5).contains(&a) {
+        let digits = 3 - a.log10().floor() as i32;
+        format!("{:.*}", digits.max(0) as usize, x)
+    } else {
+        format!("{x:.3e}")
+    }
+}
+
+fn opt(x: Option<f64>) -> String {
+    x.map_or_else(|| "not settled".into(), g)
+}
+
+fn pct(x: f64) -> String {
+    format!("{} %", g(100.0 * x))
+}
+
+fn kind_text(k: TongueKind) -> &'static str {
+    match k {
+        TongueKind::Flip => "flip (μ = −1, period-2T response)",
+        TongueKind::Divergence => "divergence (μ = +1, period-T response)",
+    }
+}
+
+fn rpm_text(r: &Results, omega: f64) -> String {
+    match &r.conversion {
+        Some(c) => format!(" ({} rpm)", g(c.rpm_from_omega(omega))),
+        None => String::new(),
+    }
+}
+
+/// Relative amplitude change over the study curves: for each Ω where both curves are
+/// finite and stable, 1 − A_last / A_first.
+fn reductions(first: &StudyCurve, last: &StudyCurve) -> Vec<(f64, f64)> {
+    first
+        .points
+        .iter()
+        .zip(&last.points)
+        .filter(|(a, b)| a.stable && b.stable && a.amplitude.is_finite() && b.amplitude.is_finite())
+        .map(|(a, b)| (a.omega, 1.0 - b.amplitude / a.amplitude))
+        .collect()
+}
+
+/// The findings for `r`.
+pub fn findings(r: &Results) -> Vec<Finding> {
+    let mut out = Vec::new();
+    let p = &r.params;
+    let st = &r.studies;
+
+    // (i) Settling within about 100 time units at ζ = 0.05.
+    let row05 = st.zeta.iter().find(|x| (x.value - 0.05).abs() < 1e-12);
+    if let Some(row) = row05 {
+        let t = row.settling_time;
+        let tr = &r.time_response;
+        let mut ev = vec![format!(
+            "RK4 at ζ = 0.05, Ω = {}: settling time τ_s = {} with the {} band ({}).",
+            p.omega,
+            opt(t),
+            pct(tr.settle_fraction),
+            tr.settle_definition
+        )];
+        if (p.zeta - 0.05).abs() < 1e-12 {
+            ev.push(format!(
+                "The same history with other bands: {}.",
+                tr.settling_bands
+                    .iter()
+                    .map(|b| format!("{} band → τ_s = {}", pct(b.fraction), opt(b.time)))
+                    .collect::<Vec<_>>()
+                    .join("; ")
+            ));
+            if let Some(e) = tr.envelope_estimate {
+                ev.push(format!(
+                    "The free vibration decays like e^(−ζτ) (time constant 1/ζ = {}); starting at rest its amplitude is the deviation from the periodic orbit, so the envelope reaches the band at τ ≈ ln(A₀/band)/ζ = {} — the settling time is set by ζ and by how far the start is from the steady orbit (here the static deflection F̄ = {}), not by ζ alone.",
+                    g(1.0 / 0.05),
+                    g(e),
+                    g(p.fbar)
+                ));
+            }
+        }
+        if let Some(r02) = st.zeta.iter().find(|x| (x.value - 0.02).abs() < 1e-12) {
+            ev.push(format!("For contrast, ζ = 0.02 settles at τ_s = {}.", opt(r02.settling_time)));
+        }
+        let assessment = match t {
+            Some(t) if t <= 100.0 => Assessment::Holds,
+            Some(t) if t <= 150.0 => Assessment::Qualified,
+            _ => Assessment::DoesNotHold,
+        };
+        out.push(Finding {
+            id: "settling-100".into(),
+            claim: "The transient settles within about 100 non-dimensional time units at ζ = 0.05.".into(),
+            assessment,
+            evidence: ev,
+        });
+    }
+
+    // (ii) κ = 0.4 is potentially unstable.
+    if let Some(row) = st.kappa.iter().find(|x| (x.value - 0.4).abs() < 1e-12) {
+        let open = &r.maps.open_at_study_kappa;
+        let mut ev = vec![format!(
+            "At the operating point Ω = {}{} with κ = 0.4: ρ = {}, margin 1 − ρ = {}, verdict {:?} — far from unstable (ρ ≈ e^(−ζT) with T = 2π/Ω = {}).",
+            p.omega,
+            rpm_text(r, p.omega),
+            g(row.spectral_radius),
+            g(row.margin),
+            row.verdict,
+            g(r.drive.period)
+        )];
+        if (r.maps.study_kappa - 0.4).abs() < 1e-12 {
+            if open.is_empty() {
+                ev.push(format!("No tongue is open at κ = 0.4 and ζ = {} in the searched Ω range.", p.zeta));
+            }
+            for t in open {
+                ev.push(format!(
+                    "Tongue n = {} ({}) is open at κ = 0.4: unstable for Ω ∈ [{}, {}]{}; it opens at κ = {}.",
+                    t.order,
+                    kind_text(t.kind),
+                    g(t.omega[0]),
+                    g(t.omega[1]),
+                    match &r.conversion {
+                        Some(c) => format!(
+                            " (pinion {}–{} rpm)",
+                            g(c.rpm_from_omega(t.omega[0])),
+                            g(c.rpm_from_omega(t.omega[1]))
+                        ),
+                        None => String::new(),
+                    },
+                    g(t.critical_kappa)
+                ));
+            }
+        }
+        out.push(Finding {
+            id: "kappa-0.4-unstable".into(),
+            claim: "κ = 0.4 is \"potentially unstable\" (parametric resonance near certain Ω).".into(),
+            assessment: if open.is_empty() {
+                Assessment::DoesNotHold
+            } else {
+                Assessment::Qualified
+            },
+            evidence: ev,
+        });
+    }
+
+    // (iii) Higher damping slightly reduces the steady amplitude.
+    if st.zeta.len() >= 2 {
+        let (a, b) = (&st.zeta[0], &st.zeta[st.zeta.len() - 1]);
+        let red_op = 1.0 - b.steady_amplitude / a.steady_amplitude;
+        let mut ev = vec![format!(
+            "At Ω = {} (RK4): amplitude {} at ζ = {} and {} at ζ = {}: a reduction of {} — the drive runs far below resonance, where damping hardly matters.",
+            p.omega,
+            g(a.steady_amplitude),
+            a.value,
+            g(b.steady_amplitude),
+            b.value,
+            pct(red_op)
+        )];
+        let mut assessment = if red_op > 0.0 && red_op < 0.1 {
+            Assessment::Qualified
+        } else if red_op >= 0.1 {
+            Assessment::Holds
+        } else {
+            Assessment::DoesNotHold
+        };
+        if st.zeta_curves.len() >= 2 {
+            let red = reductions(&st.zeta_curves[0], &st.zeta_curves[st.zeta_curves.len() - 1]);
+            if let Some(&(wm, rm)) = red.iter().max_by(|x, y| x.1.total_cmp(&y.1)) {
+                let n = red.len() as f64;
+                let big = red.iter().filter(|x| x.1 > 0.1).count() as f64 / n;
+                let small = red.iter().filter(|x| x.1.abs() < 0.01).count() as f64 / n;
+                let up = red.iter().filter(|x| x.1 < -1e-9).count();
+                ev.push(format!(
+                    "Over the Ω sweep ({} to {}, harmonic balance): the reduction from ζ = {} to ζ = {} is largest, {}, at Ω = {}{}; it exceeds 10 % on {} of the sweep (near the resonances Ω ≈ 1, 1/2, … and the tongue Ω ≈ 2) and is below 1 % on {}; at {} sweep points the amplitude grows with ζ.",
+                    g(red[0].0),
+                    g(red[red.len() - 1].0),
+                    st.zeta_curves[0].value,
+                    st.zeta_curves[st.zeta_curves.len() - 1].value,
+                    pct(rm),
+                    g(wm),
+                    rpm_text(r, wm),
+                    pct(big),
+                    pct(small),
+                    up
+                ));
+                if red_op.abs() < 0.01 {
+                    assessment = Assessment::Qualified;
+                }
+            }
+        }
+        out.push(Finding {
+            id: "damping-amplitude".into(),
+            claim: "Higher damping slightly reduces the steady-state amplitude.".into(),
+            assessment,
+            evidence: ev,
+        });
+    }
+
+    // (iv) Lower κ reduces the steady amplitude.
+    if st.kappa.len() >= 2 {
+        let (a, b) = (&st.kappa[0], &st.kappa[st.kappa.len() - 1]);
+        let mut ev = vec![format!(
+            "At Ω = {} (RK4): amplitude {} at κ = {} and {} at κ = {} (×{}). Far below resonance the response is quasi-static, x ≈ F̄/k(τ): its half range F̄κ/(1 − κ²) = {} at the case κ = {} (RK4: {}), so the stiffness modulation of the static deflection, not the STE forcing (η Ω² = {}), dominates.",
+            p.omega,
+            g(a.steady_amplitude),
+            a.value,
+            g(b.steady_amplitude),
+            b.value,
+            g(b.steady_amplitude / a.steady_amplitude),
+            g(r.time_response.quasi_static_amplitude),
+            r.drive.kappa1,
+            g(r.time_response.steady_amplitude),
+            g(r.drive.forcing.first().map_or(0.0, |f| f.forcing))
+        )];
+        let mono_op = st.kappa.windows(2).all(|w| w[1].steady_amplitude >= w[0].steady_amplitude);
+        let mut assessment = if mono_op {
+            Assessment::Holds
+        } else {
+            Assessment::DoesNotHold
+        };
+        if st.kappa_curves.len() >= 2 {
+            let c = &st.kappa_curves;
+            let mut mono = 0;
+            let mut total = 0;
+            let mut exceptions: Vec<f64> = vec![];
+            for i in 0..c[0].points.len() {
+                let pts: Vec<&CurvePoint> = c.iter().map(|k| &k.points[i]).collect();
+                if pts.iter().any(|q| !q.stable || !q.amplitude.is_finite()) {
+                    continue;
+                }
+                total += 1;
+                if pts.windows(2).all(|w| w[1].amplitude >= w[0].amplitude * (1.0 - 1e-9)) {
+                    mono += 1;
+                } else {
+                    exceptions.push(pts[0].omega);
+                }
+            }
+            let unstable_big = c[c.len() - 1].points.iter().filter(|q| !q.stable).count();
+            ev.push(format!(
+                "Over the Ω sweep (harmonic balance, stable orbits of all κ): the amplitude grows monotonically with κ at {} of {} Ω points{}; at κ = {} the orbit is unstable at {} of {} sweep points (inside the open tongues).",
+                mono,
+                total,
+                if exceptions.is_empty() {
+                    String::new()
+                } else {
+                    format!(
+                        "; exceptions between Ω = {} and {} (near resonances, where the stiffness modulation shifts the peak)",
+                        g(exceptions[0]),
+                        g(exceptions[exceptions.len() - 1])
+                    )
+                },
+                c[c.len() - 1].value,
+                unstable_big,
+                c[c.len() - 1].points.len()
+            ));
+            if !exceptions.is_empty() && assessment == Assessment::Holds {
+                assessment = Assessment::Qualified;
+            }
+        }
+        out.push(Finding {
+            id: "kappa-amplitude".into(),
+            claim: "Lower stiffness variation κ reduces the steady-state amplitude.".into(),
+            assessment,
+            evidence: ev,
+        });
+    }
+
+    // Statements of this analysis.
+    if let (Some(hz), Some(rpm)) = (r.drive.mesh_hz, r.drive.pinion_rpm) {
+        let fnat = r.conversion.as_ref().map_or(f64::NAN, |c| c.natural_hz());
+        out.push(Finding {
+            id: "far-below-resonance".into(),
+            claim: format!("The operating point Ω = {} is far below every resonance.", p.omega),
+            assessment: Assessment::Statement,
+            evidence: vec![format!(
+                "Mesh frequency {} Hz at {} rpm against the natural frequency {} Hz; the nearest primary resonances are Ω = 1 (STE forcing) and Ω = 2 (parametric tongue n = 1), {}× and {}× the operating Ω. The article's parametric tables at this Ω therefore describe a quasi-static drive.",
+                g(hz),
+                g(rpm),
+                g(fnat),
+                g(1.0 / p.omega),
+                g(2.0 / p.omega)
+            )],
+        });
+    }
+    out.push(Finding {
+        id: "ste-n-squared".into(),
+        claim: "The STE forcing carries a factor n² that the article's equation omits.".into(),
+        assessment: Assessment::Statement,
+        evidence: vec![format!(
+            "−m_e ε''(t) with ε = Σ E_n sin(n ω_e t + ψ_n) gives Σ η_n n² Ω² sin(nΩτ + ψ_n); the article writes η Ω² Σ sin(nΩτ + φ_n). {}",
+            if r.drive.n_squared_matters {
+                "This case has STE harmonics of order > 1, whose forcing the article's form understates by n²."
+                    .to_string()
+            } else {
+                format!(
+                    "This case has a single harmonic (n = 1), so both forms agree: η Ω² = {}.",
+                    g(r.drive.forcing.first().map_or(0.0, |f| f.forcing))
+                )
+            }
+        )],
+    });
+    if let Some(m) = &r.margin {
+        out.push(Finding {
+            id: "margin".into(),
+            claim: "Parametric-resonance margin over the operating range.".into(),
+            assessment: Assessment::Statement,
+            evidence: vec![format!(
+                "{}: min 1 − ρ = {} at Ω = {}; κ headroom {}{}; nearest tongue n = {} ({}), {}.",
+                if m.pass { "PASS" } else { "FAIL" },
+                g(m.worst_margin.margin),
+                g(m.worst_margin.omega),
+                g(m.min_headroom.headroom),
+                if m.min_headroom.lower_bound { " (lower bound: no tongue reaches the range for κ ≤ 1)" } else { "" },
+                m.nearest.order,
+                kind_text(m.nearest.kind),
+                m.nearest.reason
+            )],
+        });
+    }
+    if let Some(c) = &r.backlash.comparison {
+        let mut ev = vec![];
+        if let Some(cl) = c.operating_contact_clearance {
+            ev.push(format!(
+                "At the operating Ω = {} a pair with backlash b̄ = {} keeps contact: min x − b̄ = {} {} 0.",
+                p.omega,
+                g(c.backlash),
+                g(cl),
+                if cl > 0.0 { ">" } else { "≤" }
+            ));
+        }
+        for w in &c.contact_loss {
+            ev.push(format!("The teeth separate for Ω ∈ [{}, {}].", g(w[0]), g(w[1])));
+        }
+        for f in &c.folds {
+            ev.push(format!("Jump (fold) at Ω = {}, amplitude {}.", g(f.omega), g(f.amplitude)));
+        }
+        if let (Some(a), Some(b)) = (&c.peak, &c.peak_zero_backlash) {
+            ev.push(format!(
+                "Peak amplitude {} at Ω = {} with backlash against {} at Ω = {} without.",
+                g(a.amplitude),
+                g(a.omega),
+                g(b.amplitude),
+                g(b.omega)
+            ));
+        }
+        out.push(Finding {
+            id: "backlash".into(),
+            claim: "Backlash matters only where the response exceeds the static deflection.".into(),
+            assessment: Assessment::Statement,
+            evidence: ev,
+        });
+    }
+    out
+}
+
+fn assessment_text(a: Assessment) -> &'static str {
+    match a {
+        Assessment::Holds => "holds",
+        Assessment::Qualified => "holds only with qualification",
+        Assessment::DoesNotHold => "does not hold",
+        Assessment::Statement => "design statement",
+    }
+}
+
+/// The report document.
+pub fn document(r: &Results, figures: &[(String, Chart)]) -> Doc {
+    let has = |stem: &str| figures.iter().any(|(s, _)| s == stem);
+    let p = &r.params;
+    let mut d = Doc {
+        title: format!("strutt design report — {}", r.case),
+        blocks: vec![],
+    };
+    if !r.description.is_empty() {
+        d.p(r.description.clone());
+    }
+    d.p(format!(
+        "strutt {} · model x'' + 2ζx' + k(Ωτ) f(x) = F̄ + Σ η_n n² Ω² sin(nΩτ + ψ_n), τ = ω_n t. All numbers below are in results.json.",
+        r.version
+    ));
+
+    // 1.
+    d.h(1, "1. The drive");
+    let mut rows = vec![
+        vec!["ζ".into(), "damping ratio".into(), g(p.zeta)],
+        vec!["k(θ)".into(), "mesh stiffness".into(), r.drive.stiffness.clone()],
+        vec!["κ₁".into(), "first stiffness harmonic".into(), g(r.drive.kappa1)],
+        vec!["Ω".into(), "mesh / natural frequency".into(), g(p.omega)],
+        vec!["T = 2π/Ω".into(), "excitation period".into(), g(r.drive.period)],
+        vec!["F̄".into(), "mean force".into(), g(p.fbar)],
+        vec!["b̄".into(), "backlash half-width".into(), g(p.backlash)],
+    ];
+    for f in &r.drive.forcing {
+        rows.push(vec![
+            format!("η{}", f.order),
+            format!("STE harmonic {} (phase {})", f.order, g(f.phase)),
+            format!("{} → forcing η n² Ω² = {}", g(f.eta), g(f.forcing)),
+        ]);
+    }
+    d.table(&["symbol", "quantity (non-dimensional)", "value"], rows);
+    if let Some(gd) = &r.drive.gear {
+        let mut rows = vec![
+            vec!["Z1 / Z2".into(), "teeth".into(), format!("{} / {}", gd.pinion_teeth, gd.gear_teeth), "–".into()],
+            vec!["m".into(), "module".into(), g(gd.module_mm), "mm".into()],
+            vec!["α".into(), "pressure angle".into(), g(gd.pressure_angle_deg), "°".into()],
+            vec!["I1".into(), "pinion inertia".into(), g(gd.pinion_inertia), "kg m²".into()],
+            vec!["I2".into(), "gear inertia".into(), g(gd.gear_inertia), "kg m²".into()],
+        ];
+        for (name, sym, v, unit) in &r.drive.conversion_table {
+            rows.push(vec![sym.clone(), name.clone(), g(*v), unit.clone()]);
+        }
+        if let (Some(hz), Some(rpm), Some(grpm)) = (r.drive.mesh_hz, r.drive.pinion_rpm, r.drive.gear_rpm) {
+            rows.push(vec!["f_e".into(), format!("mesh frequency at Ω = {}", p.omega), g(hz), "Hz".into()]);
+            rows.push(vec!["n1".into(), format!("pinion speed at Ω = {}", p.omega), g(rpm), "rpm".into()]);
+            rows.push(vec!["n2".into(), "bull-gear speed".into(), g(grpm), "rpm".into()]);
+        }
+        d.table(&["symbol", "quantity (physical)", "value", "unit"], rows);
+        d.p("Conversion: r = m Z cos α / 2, m_e = I1 I2 / (I1 r2² + I2 r1²), ω_n = sqrt(k_m / m_e), mesh frequency ω_e = Z1 Ω1, Ω = ω_e / ω_n, pinion rpm = Ω ω_n 60 / (2π Z1).");
+    }
+    let rg = &r.drive.range;
+    d.p(format!(
+        "Operating range: Ω ∈ [{}, {}]{} (source: {:?}).",
+        g(rg.omega[0]),
+        g(rg.omega[1]),
+        match (rg.rpm, r.drive.range_mesh_hz) {
+            (Some([a, b]), Some([ha, hb])) =>
+                format!(", pinion {}–{} rpm, mesh frequency {}–{} Hz", g(a), g(b), g(ha), g(hb)),
+            _ => String::new(),
+        },
+        rg.source
+    ));
+
+    // 2.
+    d.h(1, "2. Stability at the operating point");
+    let s = &r.stability;
+    let f = &s.floquet;
+    d.table(
+        &["quantity", "value"],
+        vec![
+            vec![
+                "Floquet multipliers μ".into(),
+                f.multipliers
+                    .iter()
+                    .map(|m| format!("{} {} {}i", g(m[0]), if m[1] < 0.0 { "−" } else { "+" }, g(m[1].abs())))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            ],
+            vec!["|μ|".into(), s.moduli.iter().map(|m| g(*m)).collect::<Vec<_>>().join(", ")],
+            vec!["spectral radius ρ".into(), g(f.spectral_radius)],
+            vec!["margin 1 − ρ".into(), g(f.margin)],
+            vec!["verdict".into(), format!("{:?} ({:?})", f.verdict, f.instability)],
+            vec!["det Φ(T) / exact e^(−2ζT)".into(), format!("{} / {}", g(f.det), g(s.det_exact))],
+            vec!["Liouville residual |det Φ / e^(−2ζT) − 1|".into(), g(f.liouville_residual)],
+            vec!["integration steps".into(), f.steps.to_string()],
+        ],
+    );
+    d.p(format!(
+        "For a complex pair |μ| = e^(−ζT) = {}: the drive is stable whenever the multipliers are complex; it can lose stability only through μ = −1 (odd tongues, Ω ≈ 2/n) or μ = +1 (even tongues).",
+        g(s.decay_per_period)
+    ));
+
+    // 3.
+    d.h(1, "3. Stability charts");
+    for m in &r.maps.maps {
+        let crit: Vec<String> = m
+            .critical
+            .iter()
+            .map(|c| format!("n = {}: {} {} at Ω = {}", c.order, if m.plane == "omega_kappa" { "κ*" } else { "ζ*" }, g(c.value), g(c.omega)))
+            .collect();
+        d.p(format!(
+            "Map {} over Ω ∈ [{}, {}] ({} points) × {} ∈ [{}, {}] ({} points), {} = {}: {} of the grid stable, max Liouville residual {}. Traced tongues: {}.",
+            m.figure,
+            g(m.omega.0),
+            g(m.omega.1),
+            m.omega.2,
+            if m.plane == "omega_kappa" { "κ" } else { "ζ" },
+            g(m.y.0),
+            g(m.y.1),
+            m.y.2,
+            if m.plane == "omega_kappa" { "ζ" } else { "κ" },
+            g(m.fixed),
+            pct(m.stable_fraction),
+            g(m.liouville_residual_max),
+            if crit.is_empty() { "none open in the map".into() } else { crit.join("; ") }
+        ));
+    }
+    if has("map_omega_kappa") {
+        d.figure("map_omega_kappa", "Floquet exponent λ = ln ρ / T over (Ω, κ) at the case damping, with the traced tongue boundaries (solid: μ = −1, dashed: μ = +1), the operating point (diamond) and the operating speed range (band).");
+    }
+    if has("ince_strutt") {
+        d.figure("ince_strutt", "Ince–Strutt chart: the undamped map (tongues touch κ = 0 at Ω = 2/n) beside the damped one (the tongues lift off; the primary opens at κ ≈ 4ζ).");
+    }
+    if has("map_omega_zeta") {
+        d.figure("map_omega_zeta", "Floquet exponent over (Ω, ζ) at the case κ: each tongue closes above its critical damping ζ*.");
+    }
+    if let Some(m) = &r.margin {
+        let mut rows: Vec<Vec<String>> = m
+            .checks
+            .iter()
+            .map(|c| {
+                vec![
+                    c.name.clone(),
+                    c.value.map_or_else(|| "no tongue on either side".into(), g),
+                    g(c.threshold),
+                    if c.pass { "pass".into() } else { "FAIL".into() },
+                ]
+            })
+            .collect();
+        rows.push(vec![
+            "nearest tongue".into(),
+            format!("n = {} ({}); {}", m.nearest.order, kind_text(m.nearest.kind), m.nearest.reason),
+            "–".into(),
+            "–".into(),
+        ]);
+        d.p(format!(
+            "Margin check over the operating range (as `strutt margin`): {}.",
+            if m.pass { "PASS" } else { "FAIL" }
+        ));
+        d.table(&["check", "value", "threshold", "result"], rows);
+    }
+
+    // 4.
+    d.h(1, "4. Time response (RK4)");
+    let t = &r.time_response;
+    d.p(format!(
+        "Classic RK4 from x = {}, x' = {} with step {} ({} steps per period) to τ = {}. Settling time: {} — {} (band {} of the steady peak-to-peak {}). Other bands: {}.",
+        g(t.initial[0]),
+        g(t.initial[1]),
+        g(t.step),
+        t.steps_per_period,
+        g(t.tau_end),
+        opt(t.settling_time),
+        t.settle_definition,
+        pct(t.settle_fraction),
+        g(t.steady.peak_to_peak),
+        t.settling_bands
+            .iter()
+            .map(|b| format!("{} → {}", pct(b.fraction), opt(b.time)))
+            .collect::<Vec<_>>()
+            .join(", ")
+    ));
+    d.p(format!(
+        "Start-up overshoot {} above the steady maximum ({}× the peak-to-peak); periodicity residual of the last two periods {}; mean-force identity ⟨k f(x)⟩ = F̄ holds to {}.",
+        g(t.overshoot),
+        g(t.overshoot_ratio),
+        g(t.periodicity_residual),
+        g(t.mean_force_residual)
+    ));
+    for (stem, cap) in [
+        ("sim_x_startup", "Start-up transient x(τ) from rest, with the settling time marked."),
+        ("sim_x_time", "The whole simulated history x(τ)."),
+        ("sim_phase", "Phase portrait: transient and the steady periodic orbit (last period)."),
+        ("sim_spectrum", "Amplitude spectrum of the steady state: lines at the mesh harmonics kΩ (the stiffness-modulation sidebands of the mean deflection), natural frequency marked."),
+        ("startup_zeta", "Start-up transients for each damping ratio of the study."),
+    ] {
+        if has(stem) {
+            d.figure(stem, cap);
+        }
+    }
+    if !t.spectrum_peaks.is_empty() {
+        d.table(
+            &["spectral line ω/ω_n", "ω / Ω", "amplitude"],
+            t.spectrum_peaks
+                .iter()
+                .map(|l| vec![g(l.frequency), g(l.frequency / p.omega), g(l.amplitude)])
+                .collect(),
+        );
+    }
+
+    // 5.
+    d.h(1, "5. Steady-state response");
+    let ss = &r.steady_state;
+    let mut rows = vec![
+        vec!["mean".into(), g(t.steady.mean), ss.hb.as_ref().map_or("–".into(), |h| g(h.mean))],
+        vec!["min".into(), g(t.steady.min), ss.hb.as_ref().map_or("–".into(), |h| g(h.min))],
+        vec!["max".into(), g(t.steady.max), ss.hb.as_ref().map_or("–".into(), |h| g(h.max))],
+        vec!["amplitude (half peak-to-peak)".into(), g(t.steady_amplitude), ss.hb.as_ref().map_or("–".into(), |h| g(h.amplitude))],
+        vec!["RMS about the mean".into(), g(t.steady.rms), ss.hb.as_ref().map_or("–".into(), |h| g(h.rms))],
+    ];
+    for k in 1..=5usize {
+        rows.push(vec![
+            format!("harmonic A{k}"),
+            t.harmonics.get(k).map_or("–".into(), |h| g(h.amplitude)),
+            ss.hb
+                .as_ref()
+                .and_then(|h| h.harmonic_amplitudes.get(k - 1))
+                .map_or("–".into(), |a| g(*a)),
+        ]);
+    }
+    d.table(&["statistic", "RK4 (last period)", "harmonic balance"], rows);
+    if let (Some(h), Some(dd)) = (&ss.hb, ss.hb_vs_rk4_peak_to_peak) {
+        d.p(format!(
+            "Harmonic balance with H = {} harmonics (truncation estimate {}), orbit ρ = {} ({}); its peak-to-peak differs from RK4's by {} (relative). Quasi-static estimate F̄κ/(1 − κ²) = {}.",
+            h.harmonics,
+            g(h.truncation_error),
+            g(h.spectral_radius),
+            if h.stable { "stable" } else { "unstable" },
+            g(dd),
+            g(t.quasi_static_amplitude)
+        ));
+    }
+    if let Some(m) = &ss.range_max {
+        d.p(format!(
+            "Over the operating range the largest amplitude is {} at Ω = {}{}.",
+            g(m.amplitude),
+            g(m.omega),
+            rpm_text(r, m.omega)
+        ));
+    }
+    if has("frc_range") {
+        d.figure("frc_range", "Steady-state amplitude over the operating speed range (harmonic balance; dashed: unstable orbit).");
+    }
+
+    // 6.
+    d.h(1, "6. Parametric studies");
+    for (rows, sym) in [(&r.studies.zeta, "ζ"), (&r.studies.kappa, "κ")] {
+        if rows.is_empty() {
+            continue;
+        }
+        d.table(
+            &[sym, "settling time τ_s", "steady amplitude", "steady mean", "ρ", "margin 1 − ρ", "verdict"],
+            rows.iter()
+                .map(|x| {
+                    vec![
+                        g(x.value),
+                        opt(x.settling_time),
+                        g(x.steady_amplitude),
+                        g(x.steady_mean),
+                        g(x.spectral_radius),
+                        g(x.margin),
+                        format!("{:?}", x.verdict),
+                    ]
+                })
+                .collect(),
+        );
+    }
+    d.p(format!(
+        "Settling time: {} band, RK4 from rest at Ω = {}; amplitude: half peak-to-peak of the last period; ρ from the Floquet solver.",
+        pct(t.settle_fraction),
+        p.omega
+    ));
+    for (stem, cap) in [
+        ("study_zeta", "Damping study at the operating point: settling time, steady amplitude and margin against ζ."),
+        ("study_kappa", "Stiffness-variation study at the operating point: settling time, steady amplitude and margin against κ."),
+        ("frc_wide_zeta", "Steady-state amplitude against Ω for each ζ (harmonic balance, log scale): damping matters only near the resonances."),
+        ("frc_wide_kappa", "Steady-state amplitude against Ω for each κ (dashed: unstable orbits inside open tongues)."),
+    ] {
+        if has(stem) {
+            d.figure(stem, cap);
+        }
+    }
+
+    // 7.
+    d.h(1, "7. Zero backlash vs a conventional pair");
+    match (&r.backlash.comparison, &r.backlash.skipped) {
+        (Some(c), _) => {
+            d.p(format!(
+                "The same drive with backlash b̄ = {} over Ω ∈ [{}, {}]: harmonic balance with H = {}, pseudo-arclength continuation ({}; outcome {}). {} fold(s), {} grazing point(s), {} period doubling(s).",
+                g(c.backlash),
+                g(c.window[0]),
+                g(c.window[1]),
+                c.harmonics,
+                if c.complete { "whole window traced" } else { "INCOMPLETE" },
+                c.outcome,
+                c.folds.len(),
+                c.grazing.len(),
+                c.period_doublings.len()
+            ));
+            let mut rows: Vec<Vec<String>> = c
+                .folds
+                .iter()
+                .chain(&c.grazing)
+                .chain(&c.period_doublings)
+                .map(|m| vec![m.what.clone(), g(m.omega), g(m.amplitude)])
+                .collect();
+            rows.sort_by(|a, b| a[1].cmp(&b[1]));
+            if !rows.is_empty() {
+                d.table(&["event", "Ω", "amplitude"], rows);
+            }
+            if has("backlash_frc") {
+                d.figure("backlash_frc", "Frequency-response curves with and without backlash: folds (triangles, jumps), grazing (crosses), contact-loss intervals (bands); dashed: unstable orbits.");
+            }
+        }
+        (None, Some(why)) => d.p(format!("Not computed: {why}.")),
+        (None, None) => {}
+    }
+
+    // 8.
+    d.h(1, "8. Cross-check");
+    if !r.crosscheck.rows.is_empty() {
+        d.table(&["quantity", "solver A", "solver B", "difference", "tolerance", "result"], r.crosscheck.rows.clone());
+    } else if let Some(why) = &r.crosscheck.skipped {
+        d.p(format!("Not available: {why}. Built-in checks reported above: Liouville residual {} at the operating point; RK4 vs harmonic balance peak-to-peak {}; mean-force identity {}.",
+            g(r.stability.floquet.liouville_residual),
+            r.steady_state.hb_vs_rk4_peak_to_peak.map_or("n/a".into(), g),
+            g(r.time_response.mean_force_residual)));
+    }
+
+    // 9.
+    d.h(1, "9. Findings");
+    for f in &r.findings {
+        d.h(2, format!("{} — {}", f.claim, assessment_text(f.assessment)));
+        d.list(f.evidence.clone());
+    }
+    if !r.missing.is_empty() {
+        d.h(2, "Not included");
+        d.list(r.missing.clone());
+    }
+    d
+}

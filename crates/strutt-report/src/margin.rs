@@ -1,0 +1,734 @@
+//! Parametric-resonance margin check over the operating speed range (`strutt margin`).
+//!
+//! For the operating range (an rpm range converted to Ω through the gear data, an Ω range,
+//! or the operating point alone) and the case's damping ζ and stiffness variation κ, the
+//! check reports
+//!
+//! 1. the minimum stability margin 1 − ρ over the range: ρ = max |μ| from
+//!    `strutt_floquet::analyze` on [`RHO_SAMPLES`] equally spaced Ω, the worst sample refined
+//!    by Brent's minimisation between its neighbours;
+//! 2. the distance in Ω from the range to the nearest unstable Ω on each side, absolute and
+//!    relative to the range end: the edges of every tongue open at the case κ, traced by
+//!    `strutt_map::trace_orders` (zeros of the smooth boundary functions g±);
+//! 3. the κ headroom at each operating speed: κ_b(Ω) − κ, with κ_b(Ω) the lowest κ at which
+//!    some tongue covers Ω, from the tongue boundaries traced up to κ = 1 and refined at
+//!    the sample Ω by a root solve of the same boundary function in κ;
+//! 4. the nearest tongue: its order n (centre Ω ≈ 2/n) and type (odd n: flip, μ = −1,
+//!    period-2T response; even n: divergence, μ = +1, period-T response).
+//!
+//! Stability is that of the zero-backlash linear mesh (forcing does not enter; with
+//! backlash it is the full-contact linearisation). The κ checks need the cosine stiffness
+//! k = 1 + κ cos(Ωτ + φ) (the plane of the stability maps).
+
+use crate::error::ReportError;
+use serde::Serialize;
+use strutt_floquet::{FloquetOptions, analyze, boundary_functions, trace_det};
+use strutt_map::roots::{brent_min, brent_root};
+use strutt_map::spec::KAPPA_MAX;
+use strutt_map::{Axis, Edge, MapSpec, TongueKind, Tongues};
+use strutt_model::{Case, MeshStiffness, Params};
+
+/// Default required stability margin 1 − ρ.
+pub const DEFAULT_MIN_MARGIN: f64 = 0.05;
+/// Default required relative distance in Ω to the nearest unstable Ω.
+pub const DEFAULT_MIN_OMEGA_DISTANCE: f64 = 0.1;
+/// Default required κ headroom.
+pub const DEFAULT_MIN_KAPPA_HEADROOM: f64 = 0.1;
+/// Ω samples of the spectral radius over the range.
+pub const RHO_SAMPLES: usize = 401;
+/// Ω samples of the κ headroom over the range (plus every tongue tip inside it).
+pub const KAPPA_SAMPLES: usize = 41;
+/// Tongues are searched with centres 2/n down to min(this, Ω_min / 2) …
+pub const SEARCH_OMEGA_FLOOR: f64 = 0.2;
+/// … and up to this order.
+pub const MAX_SEARCH_ORDER: u32 = 400;
+/// Upper end of the Ω search (the window of tongue 1 ends at Ω = 4).
+pub const SEARCH_OMEGA_MAX: f64 = 4.0;
+/// Root tolerance of the refinements (Ω and κ).
+pub const REFINE_TOLERANCE: f64 = 1e-10;
+
+/// Where the operating range came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RangeSource {
+    /// `margin.rpm_range`, converted with the gear data.
+    RpmRange,
+    /// `margin.omega_range`.
+    OmegaRange,
+    /// No range given: the operating point alone.
+    OperatingPoint,
+}
+
+/// The operating range in Ω (and rpm when the case has gear data).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct OperatingRange {
+    /// [Ω_min, Ω_max].
+    pub omega: [f64; 2],
+    /// [rpm_min, rpm_max] of the pinion, if the case has gear data.
+    pub rpm: Option<[f64; 2]>,
+    /// Source of the range.
+    pub source: RangeSource,
+}
+
+impl OperatingRange {
+    /// Pinion speed (rpm) at Ω, if the case has gear data.
+    pub fn rpm_at(&self, case: &Case, omega: f64) -> Option<f64> {
+        case.conversion.as_ref().map(|c| c.rpm_from_omega(omega))
+    }
+}
+
+/// The operating range of a case: `margin.rpm_range` (needs `[gear]`), `margin.omega_range`,
+/// or the operating point.
+pub fn operating_range(case: &Case) -> Result<OperatingRange, ReportError> {
+    let m = case.file.margin.clone().unwrap_or_default();
+    let conv = case.conversion.as_ref();
+    if let Some([a, b]) = m.rpm_range {
+        let c = conv.ok_or_else(|| {
+            ReportError::Input(
+                "`margin.rpm_range` needs the gear data of a [gear] table (or give margin.omega_range)"
+                    .into(),
+            )
+        })?;
+        return Ok(OperatingRange {
+            omega: [c.omega_from_rpm(a), c.omega_from_rpm(b)],
+            rpm: Some([a, b]),
+            source: RangeSource::RpmRange,
+        });
+    }
+    if let Some([a, b]) = m.omega_range {
+        return Ok(OperatingRange {
+            omega: [a, b],
+            rpm: conv.map(|c| [c.rpm_from_omega(a), c.rpm_from_omega(b)]),
+            source: RangeSource::OmegaRange,
+        });
+    }
+    let w = case.params.omega;
+    Ok(OperatingRange {
+        omega: [w, w],
+        rpm: conv.map(|c| [c.rpm_from_omega(w); 2]),
+        source: RangeSource::OperatingPoint,
+    })
+}
+
+/// The thresholds of the check.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Thresholds {
+    /// Required min (1 − ρ) over the range.
+    pub min_margin: f64,
+    /// Required relative Ω distance to the nearest unstable Ω on each side.
+    pub min_omega_distance: f64,
+    /// Required κ headroom at every operating speed.
+    pub min_kappa_headroom: f64,
+}
+
+impl Thresholds {
+    /// From the case's `[margin]` table, defaults filled in.
+    pub fn of(case: &Case) -> Self {
+        let m = case.file.margin.clone().unwrap_or_default();
+        Thresholds {
+            min_margin: m.min_margin.unwrap_or(DEFAULT_MIN_MARGIN),
+            min_omega_distance: m.min_omega_distance.unwrap_or(DEFAULT_MIN_OMEGA_DISTANCE),
+            min_kappa_headroom: m.min_kappa_headroom.unwrap_or(DEFAULT_MIN_KAPPA_HEADROOM),
+        }
+    }
+}
+
+/// The worst (largest) spectral radius over the range.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct WorstMargin {
+    /// min (1 − ρ).
+    pub margin: f64,
+    /// ρ there.
+    pub spectral_radius: f64,
+    /// Ω there.
+    pub omega: f64,
+    /// Pinion speed there (rpm), with gear data.
+    pub rpm: Option<f64>,
+    /// Ω samples used (before refinement).
+    pub samples: usize,
+}
+
+/// The nearest unstable Ω on one side of the range.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SideDistance {
+    /// Ω of the tongue edge (at the case κ).
+    pub edge_omega: f64,
+    /// Pinion speed of the edge (rpm), with gear data.
+    pub edge_rpm: Option<f64>,
+    /// |edge − range end|.
+    pub absolute: f64,
+    /// absolute / range end.
+    pub relative: f64,
+    /// Tongue order n.
+    pub order: u32,
+    /// Tongue type.
+    pub kind: TongueKind,
+}
+
+/// A tongue open at the case κ: the unstable Ω interval.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct OpenTongue {
+    /// Order n.
+    pub order: u32,
+    /// Type.
+    pub kind: TongueKind,
+    /// [left edge, right edge] in Ω at the case κ.
+    pub omega: [f64; 2],
+    /// Critical κ where the tongue opens.
+    pub critical_kappa: f64,
+    /// Whether the unstable interval overlaps the operating range.
+    pub overlaps_range: bool,
+}
+
+/// κ headroom at one operating speed.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct HeadroomSample {
+    /// Ω.
+    pub omega: f64,
+    /// Pinion speed (rpm), with gear data.
+    pub rpm: Option<f64>,
+    /// Lowest κ at which a tongue covers Ω (`None`: no tongue reaches Ω for κ ≤ 1).
+    pub boundary_kappa: Option<f64>,
+    /// The tongue of that boundary.
+    pub order: Option<u32>,
+    /// boundary_kappa − κ, or (1 − κ) as a lower bound when no tongue reaches Ω.
+    pub headroom: f64,
+    /// True when `headroom` is only the lower bound 1 − κ.
+    pub lower_bound: bool,
+}
+
+/// The nearest tongue to the operating range.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct NearestTongue {
+    /// Order n.
+    pub order: u32,
+    /// Type (odd n flip μ = −1, period 2T; even n divergence μ = +1, period T).
+    pub kind: TongueKind,
+    /// Centre 2/n of the undamped tongue.
+    pub centre_omega: f64,
+    /// Critical κ where it opens at the case ζ (`None`: it does not open for κ ≤ 1).
+    pub critical_kappa: Option<f64>,
+    /// Ω of its tip.
+    pub tip_omega: Option<f64>,
+    /// Whether it is open at the case κ.
+    pub open: bool,
+    /// Why this tongue is the nearest, in words.
+    pub reason: String,
+}
+
+/// One pass/fail line.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CheckLine {
+    /// What is checked.
+    pub name: String,
+    /// Measured value (`inf` serializes as null: no tongue on that side).
+    pub value: Option<f64>,
+    /// Required value.
+    pub threshold: f64,
+    /// Pass?
+    pub pass: bool,
+}
+
+/// Everything `strutt margin` reports.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MarginReport {
+    /// Operating range.
+    pub range: OperatingRange,
+    /// ζ used.
+    pub zeta: f64,
+    /// κ used.
+    pub kappa: f64,
+    /// Thresholds.
+    pub thresholds: Thresholds,
+    /// Worst margin over the range.
+    pub worst_margin: WorstMargin,
+    /// Tongues open at the case κ (searched ones).
+    pub open_tongues: Vec<OpenTongue>,
+    /// Nearest unstable Ω below the range (`None`: none found).
+    pub below: Option<SideDistance>,
+    /// Nearest unstable Ω above the range.
+    pub above: Option<SideDistance>,
+    /// Whether an unstable Ω lies inside the range.
+    pub unstable_inside: bool,
+    /// κ headroom samples.
+    pub headroom: Vec<HeadroomSample>,
+    /// Minimum headroom over the samples.
+    pub min_headroom: HeadroomSample,
+    /// Critical κ of every searched tongue that opens for κ ≤ 1: (order, κ*, Ω*).
+    pub critical: Vec<(u32, f64, f64)>,
+    /// Search window of the tongues: [Ω_low, Ω_high] and the highest order searched.
+    pub search: ([f64; 2], u32),
+    /// The nearest tongue.
+    pub nearest: NearestTongue,
+    /// Pass/fail lines.
+    pub checks: Vec<CheckLine>,
+    /// All checks pass.
+    pub pass: bool,
+}
+
+/// κ of a cosine stiffness (error otherwise).
+fn cosine_kappa(p: &Params) -> Result<f64, ReportError> {
+    match p.stiffness {
+        MeshStiffness::Cosine { kappa, .. } => Ok(kappa),
+        _ => Err(ReportError::Input(
+            "the margin check needs the cosine stiffness k = 1 + κ cos(Ωτ + φ) (stability maps live in the Ω × κ plane); this case has another stiffness shape".into(),
+        )),
+    }
+}
+
+fn set_kappa(p: &mut Params, k: f64) {
+    if let MeshStiffness::Cosine { kappa, .. } = &mut p.stiffness {
+        *kappa = k;
+    }
+}
+
+/// The stability problem of a case: forcing and backlash removed.
+pub fn stability_params(p: &Params) -> Params {
+    Params {
+        fbar: 0.0,
+        ste: Vec::new(),
+        backlash: 0.0,
+        ..p.clone()
+    }
+}
+
+/// h_n(Ω, κ) = (1 + det Φ) + s_n tr Φ (g₋ for odd n, −g₊ for even n): negative inside
+/// tongue n. The same function the map crate traces.
+fn h_n(p: &mut Params, n: u32, omega: f64, kappa: f64, opts: &FloquetOptions) -> f64 {
+    p.omega = omega;
+    set_kappa(p, kappa);
+    let (tr, det) = trace_det(p, opts);
+    let (gp, gm) = boundary_functions(tr, det);
+    if n % 2 == 1 { gm } else { -gp }
+}
+
+fn rho(p: &mut Params, omega: f64, opts: &FloquetOptions) -> Result<f64, ReportError> {
+    p.omega = omega;
+    analyze(p, opts)
+        .map(|r| r.spectral_radius)
+        .map_err(|e| ReportError::Numerical(format!("Floquet analysis at Ω = {omega}: {e}")))
+}
+
+/// The boundary curve of one tongue, from its tip outwards along both edges, as (Ω, κ).
+struct TongueCurve {
+    order: u32,
+    tip: (f64, f64),
+    left: Vec<(f64, f64)>,
+    right: Vec<(f64, f64)>,
+}
+
+fn curves(t: &Tongues) -> Vec<TongueCurve> {
+    t.critical
+        .iter()
+        .map(|c| {
+            let edge = |e: Edge| -> Vec<(f64, f64)> {
+                let mut v = vec![(c.omega, c.y)];
+                if let Some(b) = t.boundaries.iter().find(|b| b.order == c.order && b.edge == e) {
+                    v.extend(b.points.iter().map(|q| (q[0], q[1])));
+                }
+                v
+            };
+            TongueCurve {
+                order: c.order,
+                tip: (c.omega, c.y),
+                left: edge(Edge::Left),
+                right: edge(Edge::Right),
+            }
+        })
+        .collect()
+}
+
+/// Lowest κ of tongue `c` at Ω (None when its traced boundary does not reach Ω).
+fn boundary_kappa(c: &TongueCurve, p: &mut Params, omega: f64, opts: &FloquetOptions) -> Option<f64> {
+    if omega == c.tip.0 {
+        return Some(c.tip.1);
+    }
+    let edge = if omega < c.tip.0 { &c.left } else { &c.right };
+    for w in edge.windows(2) {
+        let ((o0, k0), (o1, k1)) = (w[0], w[1]);
+        let (lo, hi) = if o0 < o1 { (o0, o1) } else { (o1, o0) };
+        if omega < lo || omega > hi {
+            continue;
+        }
+        let guess = if o1 == o0 {
+            k0
+        } else {
+            k0 + (k1 - k0) * (omega - o0) / (o1 - o0)
+        };
+        // At fixed Ω the boundary κ lies between the two traced κ: stable (h > 0) below,
+        // unstable (h < 0) above.
+        let (fa, fb) = (
+            h_n(p, c.order, omega, k0, opts),
+            h_n(p, c.order, omega, k1, opts),
+        );
+        if fa * fb <= 0.0 && k0 != k1 {
+            let (k, _) = brent_root(
+                |k| h_n(p, c.order, omega, k, opts),
+                k0,
+                k1,
+                fa,
+                fb,
+                REFINE_TOLERANCE,
+            );
+            return Some(k);
+        }
+        return Some(guess);
+    }
+    None
+}
+
+/// Run the margin check of `case` (pure: returns data).
+pub fn margin_check(case: &Case) -> Result<MarginReport, ReportError> {
+    let range = operating_range(case)?;
+    let thresholds = Thresholds::of(case);
+    let base = stability_params(&case.params);
+    let kappa = cosine_kappa(&base)?;
+    let zeta = base.zeta;
+    let opts = FloquetOptions::default();
+    let [w0, w1] = range.omega;
+    let rpm = |w: f64| case.conversion.as_ref().map(|c| c.rpm_from_omega(w));
+    let mut p = base.clone();
+
+    // 1. Worst margin: dense samples, then Brent on −ρ around the worst sample.
+    let n = if w1 > w0 { RHO_SAMPLES } else { 1 };
+    let ws: Vec<f64> = (0..n)
+        .map(|i| {
+            if n == 1 {
+                w0
+            } else {
+                Axis { min: w0, max: w1, n }.value(i)
+            }
+        })
+        .collect();
+    let mut rhos = Vec::with_capacity(n);
+    for &w in &ws {
+        rhos.push(rho(&mut p, w, &opts)?);
+    }
+    let (mut i_max, mut r_max) = (0, rhos[0]);
+    for (i, &r) in rhos.iter().enumerate() {
+        if r > r_max {
+            (i_max, r_max) = (i, r);
+        }
+    }
+    let mut w_worst = ws[i_max];
+    if n > 1 {
+        let a = ws[i_max.saturating_sub(1)];
+        let b = ws[(i_max + 1).min(n - 1)];
+        let mut failed = None;
+        let (x, fx, _) = brent_min(
+            |w| match rho(&mut p, w, &opts) {
+                Ok(r) => -r,
+                Err(e) => {
+                    failed = Some(e);
+                    f64::INFINITY
+                }
+            },
+            a,
+            b,
+            REFINE_TOLERANCE * b,
+        );
+        if let Some(e) = failed {
+            return Err(e);
+        }
+        if -fx > r_max {
+            r_max = -fx;
+            w_worst = x;
+        }
+    }
+    let worst_margin = WorstMargin {
+        margin: 1.0 - r_max,
+        spectral_radius: r_max,
+        omega: w_worst,
+        rpm: rpm(w_worst),
+        samples: n,
+    };
+
+    // 2. Tongues up to κ = 1 (critical κ, boundary curves), then at the case κ (edges).
+    let (x_axis, max_order, orders) = search_window([w0, w1]);
+    let (search_lo, search_hi) = (x_axis.min, x_axis.max);
+    let mut spec = MapSpec::omega_kappa(
+        x_axis,
+        Axis {
+            min: 0.0,
+            max: KAPPA_MAX,
+            n: 2,
+        },
+        base.clone(),
+    );
+    spec.options.trace.max_order = max_order;
+    spec.validate()
+        .map_err(|e| ReportError::Input(format!("margin search: {e}")))?;
+    let full = strutt_map::tongue::trace_orders(&spec, &orders);
+    let tongue_curves = curves(&full);
+    let critical: Vec<(u32, f64, f64)> =
+        full.critical.iter().map(|c| (c.order, c.y, c.omega)).collect();
+    let open_orders: Vec<u32> = full
+        .critical
+        .iter()
+        .filter(|c| c.y < kappa)
+        .map(|c| c.order)
+        .collect();
+    let open_tongues = open_tongues(&base, kappa, x_axis, max_order, &open_orders, [w0, w1])?;
+    let unstable_inside = open_tongues.iter().any(|t| t.overlaps_range) || worst_margin.margin <= 0.0;
+    let side = |edge: f64, end: f64, t: &OpenTongue| SideDistance {
+        edge_omega: edge,
+        edge_rpm: rpm(edge),
+        absolute: (edge - end).abs(),
+        relative: (edge - end).abs() / end,
+        order: t.order,
+        kind: t.kind,
+    };
+    let mut below: Option<SideDistance> = None;
+    let mut above: Option<SideDistance> = None;
+    for t in &open_tongues {
+        if t.overlaps_range {
+            continue;
+        }
+        if t.omega[1] < w0 {
+            let s = side(t.omega[1], w0, t);
+            if below.as_ref().is_none_or(|b| s.absolute < b.absolute) {
+                below = Some(s);
+            }
+        } else if t.omega[0] > w1 {
+            let s = side(t.omega[0], w1, t);
+            if above.as_ref().is_none_or(|b| s.absolute < b.absolute) {
+                above = Some(s);
+            }
+        }
+    }
+
+    // 3. κ headroom at KAPPA_SAMPLES speeds and at every tip inside the range.
+    let nk = if w1 > w0 { KAPPA_SAMPLES } else { 1 };
+    let mut hw: Vec<f64> = (0..nk)
+        .map(|i| if nk == 1 { w0 } else { Axis { min: w0, max: w1, n: nk }.value(i) })
+        .collect();
+    hw.extend(
+        tongue_curves
+            .iter()
+            .map(|c| c.tip.0)
+            .filter(|&w| w > w0 && w < w1),
+    );
+    hw.sort_by(f64::total_cmp);
+    hw.dedup();
+    let mut headroom = Vec::with_capacity(hw.len());
+    for &w in &hw {
+        let mut best: Option<(f64, u32)> = None;
+        for c in &tongue_curves {
+            if let Some(k) = boundary_kappa(c, &mut p, w, &opts)
+                && best.is_none_or(|b| k < b.0)
+            {
+                best = Some((k, c.order));
+            }
+        }
+        headroom.push(match best {
+            Some((k, o)) => HeadroomSample {
+                omega: w,
+                rpm: rpm(w),
+                boundary_kappa: Some(k),
+                order: Some(o),
+                headroom: k - kappa,
+                lower_bound: false,
+            },
+            None => HeadroomSample {
+                omega: w,
+                rpm: rpm(w),
+                boundary_kappa: None,
+                order: None,
+                headroom: KAPPA_MAX - kappa,
+                lower_bound: true,
+            },
+        });
+    }
+    let min_headroom = headroom
+        .iter()
+        .min_by(|a, b| a.headroom.total_cmp(&b.headroom))
+        .cloned()
+        .expect("at least one sample");
+
+    // 4. Nearest tongue.
+    let centre = 0.5 * (w0 + w1);
+    let nearest = nearest_tongue(
+        &open_tongues,
+        below.as_ref(),
+        above.as_ref(),
+        &min_headroom,
+        &tongue_curves,
+        &orders,
+        centre,
+    );
+
+    let rel = |s: &Option<SideDistance>| s.as_ref().map(|d| d.relative);
+    let omega_dist = if unstable_inside {
+        Some(0.0)
+    } else {
+        match (rel(&below), rel(&above)) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (Some(a), None) | (None, Some(a)) => Some(a),
+            (None, None) => None,
+        }
+    };
+    let checks = vec![
+        CheckLine {
+            name: "minimum stability margin 1 − ρ over the range".into(),
+            value: Some(worst_margin.margin),
+            threshold: thresholds.min_margin,
+            pass: worst_margin.margin >= thresholds.min_margin,
+        },
+        CheckLine {
+            name: "relative Ω distance to the nearest unstable Ω (both sides)".into(),
+            value: omega_dist,
+            threshold: thresholds.min_omega_distance,
+            pass: omega_dist.is_none_or(|d| d >= thresholds.min_omega_distance),
+        },
+        CheckLine {
+            name: "κ headroom before a tongue opens (minimum over the range)".into(),
+            value: Some(min_headroom.headroom),
+            threshold: thresholds.min_kappa_headroom,
+            pass: min_headroom.headroom >= thresholds.min_kappa_headroom,
+        },
+    ];
+    let pass = checks.iter().all(|c| c.pass);
+    Ok(MarginReport {
+        range,
+        zeta,
+        kappa,
+        thresholds,
+        worst_margin,
+        open_tongues,
+        below,
+        above,
+        unstable_inside,
+        headroom,
+        min_headroom,
+        critical,
+        search: ([search_lo, search_hi], max_order),
+        nearest,
+        checks,
+        pass,
+    })
+}
+
+/// The Ω search axis of the tongues for an operating range, the highest order searched and
+/// the orders whose centre 2/n lies on it: Ω from min([`SEARCH_OMEGA_FLOOR`], Ω_min / 2) to
+/// max([`SEARCH_OMEGA_MAX`], 1.5 Ω_max), orders up to [`MAX_SEARCH_ORDER`].
+pub fn search_window(range: [f64; 2]) -> (Axis, u32, Vec<u32>) {
+    let lo = SEARCH_OMEGA_FLOOR.min(0.5 * range[0]);
+    let max_order = ((2.0 / lo).floor() as u32).clamp(1, MAX_SEARCH_ORDER);
+    let hi = SEARCH_OMEGA_MAX.max(1.5 * range[1]);
+    let orders = strutt_map::tongue::orders_in(lo, hi, max_order);
+    (Axis { min: lo, max: hi, n: 2 }, max_order, orders)
+}
+
+/// The tongues among `orders` that are open at `kappa` (at the ζ and stiffness phase of
+/// `base`), with their unstable Ω intervals at that κ traced by `strutt_map` over the Ω
+/// search axis `x_axis`; `range` marks which overlap an operating range.
+pub fn open_tongues(
+    base: &Params,
+    kappa: f64,
+    x_axis: Axis,
+    max_order: u32,
+    orders: &[u32],
+    range: [f64; 2],
+) -> Result<Vec<OpenTongue>, ReportError> {
+    let mut out = Vec::new();
+    if !(kappa > 0.0) || orders.is_empty() {
+        return Ok(out);
+    }
+    let mut at = MapSpec::omega_kappa(
+        x_axis,
+        Axis {
+            min: 0.0,
+            max: kappa,
+            n: 2,
+        },
+        stability_params(base),
+    );
+    at.options.trace.max_order = max_order;
+    at.options.trace.points_per_edge = 2;
+    at.validate()
+        .map_err(|e| ReportError::Input(format!("tongue search: {e}")))?;
+    let t = strutt_map::tongue::trace_orders(&at, orders);
+    let tol = 1e-9 * kappa.max(1.0);
+    for c in &t.critical {
+        let edge_at = |e: Edge| {
+            t.boundaries
+                .iter()
+                .find(|b| b.order == c.order && b.edge == e)
+                .and_then(|b| b.points.last())
+                .filter(|q| (q[1] - kappa).abs() <= tol)
+                .map(|q| q[0])
+        };
+        if let (Some(l), Some(r)) = (edge_at(Edge::Left), edge_at(Edge::Right)) {
+            out.push(OpenTongue {
+                order: c.order,
+                kind: c.kind,
+                omega: [l, r],
+                critical_kappa: c.y,
+                overlaps_range: l <= range[1] && r >= range[0],
+            });
+        }
+    }
+    Ok(out)
+}
+
+fn nearest_tongue(
+    open: &[OpenTongue],
+    below: Option<&SideDistance>,
+    above: Option<&SideDistance>,
+    min_headroom: &HeadroomSample,
+    curves: &[TongueCurve],
+    orders: &[u32],
+    centre: f64,
+) -> NearestTongue {
+    let crit = |n: u32| curves.iter().find(|c| c.order == n);
+    let make = |n: u32, open: bool, reason: String| NearestTongue {
+        order: n,
+        kind: TongueKind::of_order(n),
+        centre_omega: 2.0 / n as f64,
+        critical_kappa: crit(n).map(|c| c.tip.1),
+        tip_omega: crit(n).map(|c| c.tip.0),
+        open,
+        reason,
+    };
+    if let Some(t) = open.iter().find(|t| t.overlaps_range) {
+        return make(
+            t.order,
+            true,
+            "open at the case κ and overlapping the operating range".into(),
+        );
+    }
+    let side = match (below, above) {
+        (Some(a), Some(b)) => Some(if a.relative <= b.relative { a } else { b }),
+        (a, b) => a.or(b),
+    };
+    if let Some(s) = side {
+        return make(
+            s.order,
+            true,
+            format!(
+                "open at the case κ; its edge Ω = {:.6} is the nearest unstable Ω",
+                s.edge_omega
+            ),
+        );
+    }
+    if let Some(o) = min_headroom.order {
+        return make(
+            o,
+            false,
+            "closed at the case κ; it is the first to reach the operating range as κ grows".into(),
+        );
+    }
+    let n = orders
+        .iter()
+        .copied()
+        .min_by(|&a, &b| {
+            let d = |n: u32| ((2.0 / n as f64) / centre).ln().abs();
+            d(a).total_cmp(&d(b))
+        })
+        .unwrap_or(1);
+    make(
+        n,
+        false,
+        "no searched tongue reaches the operating range for κ ≤ 1; nearest centre 2/n".into(),
+    )
+}
