@@ -327,6 +327,59 @@ fn bifurcation() -> Chart {
     })
 }
 
+/// A dense RK4 time history of an unstable Mathieu case (oscillation much denser than pixels)
+/// and its envelope on a log axis.
+fn time_histories() -> (Chart, Chart) {
+    let (zeta, kappa, omega) = (0.02, 0.3, 2.0);
+    let f = |t, s| mathieu_rhs(t, s, zeta, kappa, omega);
+    let h = 2.0 * PI / omega / 64.0;
+    let mut s = [1e-3, 0.0];
+    let mut pts = Vec::new();
+    let mut peaks = Vec::new();
+    let mut prev = (0.0, s[0]);
+    for k in 0..64 * 120 {
+        let t = k as f64 * h;
+        let next = rk4(&f, t, s, h);
+        if s[1] > 0.0 && next[1] <= 0.0 {
+            peaks.push((t, s[0].abs()));
+        }
+        s = next;
+        pts.push((t + h, s[0]));
+        prev = (t + h, s[0]);
+    }
+    let _ = prev;
+    let x = Chart::Line(LineChart {
+        title: "Time history, Ω = 2, κ = 0.3, ζ = 0.02 (inside the 1st tongue)".into(),
+        x_label: "non-dimensional time τ = ω₁t".into(),
+        y_label: "x(τ)".into(),
+        series: vec![Series {
+            name: "x(τ), RK4".into(),
+            points: pts,
+            style: LineStyle::Solid,
+            color: Some(0),
+        }],
+        vlines: vec![VLine {
+            x: 200.0,
+            label: Some("τ = 200".into()),
+        }],
+        ..Default::default()
+    });
+    let env = Chart::Line(LineChart {
+        title: "Envelope growth (log scale)".into(),
+        x_label: "non-dimensional time τ = ω₁t".into(),
+        y_label: "peak |x|".into(),
+        log_y: true,
+        series: vec![Series {
+            name: "positive peaks".into(),
+            points: peaks,
+            style: LineStyle::Points(3.0),
+            color: Some(1),
+        }],
+        ..Default::default()
+    });
+    (x, env)
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let dir = Path::new("/tmp/strutt-gallery");
     std::fs::create_dir_all(dir)?;
@@ -343,11 +396,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         Chart::Panels(p) => p.charts[1].clone(),
         _ => unreachable!(),
     };
+    let (history, envelope) = time_histories();
     let charts = [
         ("ince_strutt_panels", panels),
         ("stability_map", single),
         ("frequency_response", frequency_response()),
         ("bifurcation", bifurcation()),
+        ("time_history", history),
+        ("envelope_log", envelope),
     ];
     for (name, chart) in &charts {
         let (w, h) = chart.default_size();

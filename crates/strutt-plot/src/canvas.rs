@@ -6,7 +6,7 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use crate::PlotError;
-use crate::geom::{self, Frame, Rect};
+use crate::geom::{self, Frame, Rect, TickFormat};
 use crate::model::{LegendPosition, LineStyle, MarkerShape};
 use crate::style::{self, GRID};
 
@@ -30,6 +30,9 @@ const HALO_PAD: f64 = 3.0;
 pub(crate) struct Canvas<'a, DB: DrawingBackend> {
     /// The chart's drawing area.
     pub area: &'a DrawingArea<DB, Shift>,
+    /// Drawing into a bitmap (PNG): thick lines are stamped with a square brush instead of
+    /// plotters' outline polygon, which breaks up on dense zig-zag curves.
+    pub bitmap: bool,
 }
 
 /// A legend entry's sample.
@@ -114,7 +117,22 @@ impl<DB: DrawingBackend> Canvas<'_, DB> {
         if pts.len() < 2 {
             return Ok(());
         }
-        let v = simplify(pts, if w > 1 { MIN_VERTEX_GAP } else { 0.5 });
+        if self.bitmap && w > 1 {
+            let v = simplify(pts, 0.0);
+            // A w × w square brush: the same 1-px path, shifted.
+            let lo = -((w as i32 - 1) / 2);
+            for dx in lo..lo + w as i32 {
+                for dy in lo..lo + w as i32 {
+                    let shifted: Vec<(i32, i32)> =
+                        v.iter().map(|&(x, y)| (x + dx, y + dy)).collect();
+                    self.area
+                        .draw(&PathElement::new(shifted, c.stroke_width(1)))
+                        .map_err(de)?;
+                }
+            }
+            return Ok(());
+        }
+        let v = simplify(pts, SVG_VERTEX_GAP);
         self.area
             .draw(&PathElement::new(v, c.stroke_width(w)))
             .map_err(de)
@@ -320,10 +338,9 @@ impl<DB: DrawingBackend> Canvas<'_, DB> {
     }
 }
 
-/// Smallest distance in pixels between consecutive vertices of a thick line. plotters turns
-/// thick bitmap paths into one outline polygon, which grows spikes at sub-pixel zig-zags of
-/// densely sampled curves; dropping vertices closer than this keeps the stroke smooth.
-const MIN_VERTEX_GAP: f64 = 2.5;
+/// Smallest distance in pixels between consecutive vertices of a vector path; closer
+/// vertices only bloat the SVG.
+const SVG_VERTEX_GAP: f64 = 0.75;
 
 /// Integer vertices, dropping those closer than `gap` to the last kept one (the end point is
 /// always kept).
@@ -429,24 +446,23 @@ where
     let nx = n_ticks(w - 220.0 - spec.right_reserve, 95.0);
     let ny = n_ticks(h - 200.0, 70.0);
     let x_ticks = geom::linear_ticks(spec.x.0, spec.x.1, nx);
-    let dx = geom::decimals_for(&x_ticks);
-    let (y_ticks, dy) = if spec.log_y {
+    let xf = TickFormat::for_ticks(&x_ticks);
+    let y_ticks = if spec.log_y {
         let c: plotters::coord::combinators::LogCoord<f64> =
             (spec.y.0..spec.y.1).log_scale().into();
         use plotters::coord::ranged1d::Ranged;
-        (c.key_points(ny), 0)
+        c.key_points(ny)
     } else {
-        let t = geom::linear_ticks(spec.y.0, spec.y.1, ny);
-        let d = geom::decimals_for(&t);
-        (t, d)
+        geom::linear_ticks(spec.y.0, spec.y.1, ny)
     };
+    let yf = TickFormat::for_ticks(&y_ticks);
     let log_y = spec.log_y;
-    let x_fmt = move |v: &f64| geom::fmt_fixed(*v, dx);
+    let x_fmt = move |v: &f64| xf.label(*v);
     let y_fmt = move |v: &f64| {
         if log_y {
             geom::fmt_log(*v)
         } else {
-            geom::fmt_fixed(*v, dy)
+            yf.label(*v)
         }
     };
 

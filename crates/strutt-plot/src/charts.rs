@@ -26,12 +26,13 @@ pub(crate) fn draw_chart<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     chart: &Chart,
     title_size: f64,
+    bitmap: bool,
 ) -> Result<(), PlotError> {
     match chart {
-        Chart::Line(c) => draw_line(area, c, title_size),
-        Chart::Heat(c) => draw_heat(area, c, title_size),
-        Chart::Scatter(c) => draw_scatter(area, c, title_size),
-        Chart::Panels(p) => draw_panels(area, p),
+        Chart::Line(c) => draw_line(area, c, title_size, bitmap),
+        Chart::Heat(c) => draw_heat(area, c, title_size, bitmap),
+        Chart::Scatter(c) => draw_scatter(area, c, title_size, bitmap),
+        Chart::Panels(p) => draw_panels(area, p, bitmap),
     }
 }
 
@@ -279,8 +280,9 @@ fn draw_line<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     c: &LineChart,
     title_size: f64,
+    bitmap: bool,
 ) -> Result<(), PlotError> {
-    let cv = Canvas { area };
+    let cv = Canvas { area, bitmap };
     let log = c.log_y;
     let drawable = |&(x, y): &(f64, f64)| x.is_finite() && y.is_finite() && (!log || y > 0.0);
     let pts = || {
@@ -431,11 +433,13 @@ fn heat_raster(hm: &HeatMap, ex: &[f64], ey: &[f64], f: &Frame) -> (u32, u32, Ve
     (w as u32, h as u32, buf)
 }
 
+/// Number of colour steps in the colour bar (each a vector rectangle).
+const COLORBAR_STEPS: usize = 128;
 /// Width of the colour bar in pixels and its gap to the plot area.
 const BAR_W: f64 = 26.0;
 const BAR_GAP: f64 = 24.0;
 
-fn colorbar_ticks(s: &ColorScale, h: f64) -> (Vec<f64>, usize) {
+fn colorbar_ticks(s: &ColorScale, h: f64) -> (Vec<f64>, geom::TickFormat) {
     let (min, max) = s.extent();
     let n = ((h / 60.0) as usize).clamp(3, 10);
     let mut t = geom::linear_ticks(min, max, n);
@@ -447,7 +451,7 @@ fn colorbar_ticks(s: &ColorScale, h: f64) -> (Vec<f64>, usize) {
             t.sort_by(f64::total_cmp);
         }
     }
-    let d = geom::decimals_for(&t);
+    let d = geom::TickFormat::for_ticks(&t);
     (t, d)
 }
 
@@ -455,6 +459,7 @@ fn draw_heat<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     hm: &HeatMap,
     title_size: f64,
+    bitmap: bool,
 ) -> Result<(), PlotError> {
     check_axis("x", &hm.x)?;
     check_axis("y", &hm.y)?;
@@ -467,7 +472,7 @@ fn draw_heat<DB: DrawingBackend>(
         )));
     }
     check_scale(&hm.scale)?;
-    let cv = Canvas { area };
+    let cv = Canvas { area, bitmap };
     let (ex, ey) = (edges(&hm.x), edges(&hm.y));
     let x = (ex[0], ex[ex.len() - 1]);
     let y = (ey[0], ey[ey.len() - 1]);
@@ -479,7 +484,7 @@ fn draw_heat<DB: DrawingBackend>(
     let (t, d) = colorbar_ticks(&hm.scale, area_h as f64 - 200.0);
     let mut lw = 0.0f64;
     for v in &t {
-        lw = lw.max(cv.text_size(&geom::fmt_fixed(*v, d), &tick)?.0);
+        lw = lw.max(cv.text_size(&d.label(*v), &tick)?.0);
     }
     let (_, desc_h) = cv.text_size("Ωg", &axis)?;
     let desc_room = if hm.colorbar_label.is_empty() {
@@ -536,28 +541,22 @@ fn draw_heat<DB: DrawingBackend>(
         y1: f.rect.y1,
     };
     let (min, max) = hm.scale.extent();
-    let (bw, bh) = (BAR_W as usize, bar.h().round().max(1.0) as usize);
-    let mut buf = Vec::with_capacity(bw * bh * 3);
-    for j in 0..bh {
-        let v = max - (j as f64 + 0.5) / bh as f64 * (max - min);
-        let c = hm.scale.rgb(v);
-        for _ in 0..bw {
-            buf.extend_from_slice(&c);
-        }
+    // Vector steps (not a second raster), so a heat map's SVG holds exactly one image.
+    let bh = bar.h().round().max(1.0) as usize;
+    let steps = bh.clamp(1, COLORBAR_STEPS);
+    for k in 0..steps {
+        let y0 = bar.y0 + (k * bh / steps) as f64;
+        let y1 = bar.y0 + ((k + 1) * bh / steps) as f64;
+        let v = max - (k as f64 + 0.5) / steps as f64 * (max - min);
+        let [r, g, b] = hm.scale.rgb(v);
+        cv.fill(&Rect::at(bar.x0, y0, BAR_W, y1 - y0), &RGBColor(r, g, b))?;
     }
-    let img = BitMapElement::with_owned_buffer(
-        (bar.x0 as i32, bar.y0 as i32),
-        (bw as u32, bh as u32),
-        buf,
-    )
-    .ok_or_else(|| PlotError::Drawing("colour-bar raster has the wrong size".into()))?;
-    area.draw(&img).map_err(de)?;
     cv.outline(&Rect::at(bar.x0, bar.y0, BAR_W, bh as f64), &BLACK, 1)?;
     for v in &t {
         let yy = bar.y1 - (v - min) / (max - min) * bar.h();
         cv.path(&[(bar.x1, yy), (bar.x1 + 6.0, yy)], &RGBColor(0, 0, 0), 1)?;
         cv.text_anchored(
-            &geom::fmt_fixed(*v, d),
+            &d.label(*v),
             (bar.x1 + 10.0, yy),
             &tick,
             HPos::Left,
@@ -578,8 +577,9 @@ fn draw_scatter<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     sc: &Scatter,
     title_size: f64,
+    bitmap: bool,
 ) -> Result<(), PlotError> {
-    let cv = Canvas { area };
+    let cv = Canvas { area, bitmap };
     let all = || {
         sc.groups
             .iter()
@@ -715,6 +715,7 @@ fn draw_scatter<DB: DrawingBackend>(
 fn draw_panels<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     p: &Panels,
+    bitmap: bool,
 ) -> Result<(), PlotError> {
     if p.charts.is_empty() {
         return Err(invalid("panels need at least one chart"));
@@ -724,7 +725,7 @@ fn draw_panels<DB: DrawingBackend>(
     let inner = if p.title.is_empty() {
         area.clone()
     } else {
-        let cv = Canvas { area };
+        let cv = Canvas { area, bitmap };
         let (w, _) = area.dim_in_pixel();
         let mut st = style::bold(style::TITLE_SIZE);
         let (tw, _) = cv.text_size(&p.title, &st)?;
@@ -735,7 +736,7 @@ fn draw_panels<DB: DrawingBackend>(
     };
     let cells = inner.split_evenly((rows, cols));
     for (cell, chart) in cells.iter().zip(&p.charts) {
-        draw_chart(cell, chart, PANEL_TITLE_SIZE)?;
+        draw_chart(cell, chart, PANEL_TITLE_SIZE, bitmap)?;
     }
     Ok(())
 }

@@ -254,14 +254,76 @@ pub(crate) fn fmt_fixed(v: f64, d: usize) -> String {
     }
 }
 
-/// Label for a log-axis tick: plain for moderate magnitudes, `1e−5` style otherwise.
+/// `10` with a Unicode superscript exponent, e.g. `10⁻³`.
+fn pow10_text(e: i32) -> String {
+    const SUP: [char; 10] = ['⁰', '¹', '²', '³', '⁴', '⁵', '⁶', '⁷', '⁸', '⁹'];
+    let mut s = String::from("10");
+    if e < 0 {
+        s.push('⁻');
+    }
+    for c in e.unsigned_abs().to_string().chars() {
+        s.push(SUP[c.to_digit(10).unwrap_or(0) as usize]);
+    }
+    s
+}
+
+/// Magnitudes outside this range get labels like `4×10⁵` instead of long digit strings.
+const PLAIN_RANGE: std::ops::Range<f64> = 1e-3..1e5;
+
+/// How the tick labels of one linear axis are written: fixed decimals, or a common power of
+/// ten with fixed-decimal mantissas when the magnitudes are very large or very small.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct TickFormat {
+    decimals: usize,
+    exponent: i32,
+}
+
+impl TickFormat {
+    /// The format that prints every tick in `ticks` exactly and compactly.
+    pub fn for_ticks(ticks: &[f64]) -> Self {
+        let m = ticks.iter().fold(0.0f64, |a, t| a.max(t.abs()));
+        let exponent = if m > 0.0 && !PLAIN_RANGE.contains(&m) {
+            m.log10().floor() as i32
+        } else {
+            0
+        };
+        let scale = 10f64.powi(exponent);
+        let mant: Vec<f64> = ticks.iter().map(|t| t / scale).collect();
+        TickFormat {
+            decimals: decimals_for(&mant),
+            exponent,
+        }
+    }
+
+    /// The label of `v`.
+    pub fn label(&self, v: f64) -> String {
+        if self.exponent == 0 {
+            return fmt_fixed(v, self.decimals);
+        }
+        let m = v / 10f64.powi(self.exponent);
+        if m.abs() < 0.5 * 10f64.powi(-(self.decimals as i32)) {
+            return "0".into();
+        }
+        format!(
+            "{}×{}",
+            fmt_fixed(m, self.decimals),
+            pow10_text(self.exponent)
+        )
+    }
+}
+
+/// Label for a log-axis tick: plain for moderate magnitudes, `10⁵` / `2×10⁻⁶` otherwise.
 pub(crate) fn fmt_log(v: f64) -> String {
     let a = v.abs();
-    if (1e-3..1e5).contains(&a) {
-        let d = decimals_for(&[v]);
-        fmt_fixed(v, d)
+    if PLAIN_RANGE.contains(&a) || a == 0.0 {
+        return fmt_fixed(v, decimals_for(&[v]));
+    }
+    let e = a.log10().floor() as i32;
+    let m = v / 10f64.powi(e);
+    if (m - 1.0).abs() < 1e-9 {
+        pow10_text(e)
     } else {
-        format!("{v:.0e}").replace('-', "−")
+        format!("{}×{}", fmt_fixed(m, decimals_for(&[m])), pow10_text(e))
     }
 }
 
@@ -300,7 +362,13 @@ mod tests {
         assert_eq!(decimals_for(&[0.0, 10.0, 20.0]), 0);
         assert_eq!(fmt_fixed(-0.0001, 2), "0.00");
         assert_eq!(fmt_fixed(-1.5, 1), "−1.5");
-        assert_eq!(fmt_log(1e-6), "1e−6");
+        assert_eq!(fmt_log(1e-6), "10⁻⁶");
+        assert_eq!(fmt_log(2e5), "2×10⁵");
+        let f = TickFormat::for_ticks(&[0.0, 2e5, 4e5, 6e5]);
+        assert_eq!(f.label(4e5), "4×10⁵");
+        assert_eq!(f.label(0.0), "0");
+        let f = TickFormat::for_ticks(&[0.0, 0.25, 0.5]);
+        assert_eq!(f.label(0.25), "0.25");
         assert_eq!(fmt_log(0.01), "0.01");
     }
 }

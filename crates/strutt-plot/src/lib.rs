@@ -89,9 +89,10 @@ fn check_size(width: u32, height: u32) -> Result<(), PlotError> {
 fn draw_root<DB: DrawingBackend>(
     root: &DrawingArea<DB, plotters::coord::Shift>,
     chart: &Chart,
+    bitmap: bool,
 ) -> Result<(), PlotError> {
     root.fill(&WHITE).map_err(canvas::de)?;
-    charts::draw_chart(root, chart, style::TITLE_SIZE)?;
+    charts::draw_chart(root, chart, style::TITLE_SIZE, bitmap)?;
     root.present().map_err(canvas::de)
 }
 
@@ -102,9 +103,14 @@ pub fn render_svg(chart: &Chart, width: u32, height: u32) -> Result<String, Plot
     let mut out = String::new();
     {
         let root = SVGBackend::with_string(&mut out, (width, height)).into_drawing_area();
-        draw_root(&root, chart)?;
+        draw_root(&root, chart, false)?;
     }
-    Ok(out)
+    // plotters-svg writes the non-standard media type `data:png`; browsers and SVG tools
+    // expect `image/png`. (User text cannot contain `href="`: plotters escapes quotes.)
+    Ok(out.replace(
+        r#"href="data:png;base64,"#,
+        r#"href="data:image/png;base64,"#,
+    ))
 }
 
 /// Renders `chart` as PNG bytes (8-bit RGB) of `width` × `height` pixels.
@@ -114,7 +120,7 @@ pub fn render_png(chart: &Chart, width: u32, height: u32) -> Result<Vec<u8>, Plo
     let mut rgb = vec![255u8; width as usize * height as usize * 3];
     {
         let root = BitMapBackend::with_buffer(&mut rgb, (width, height)).into_drawing_area();
-        draw_root(&root, chart)?;
+        draw_root(&root, chart, true)?;
     }
     encode_png(&rgb, width, height)
 }

@@ -174,7 +174,8 @@ pub struct Series {
     /// Legend entry; empty names are left out of the legend.
     pub name: String,
     /// `(x, y)` points in drawing order. A non-finite coordinate (or y ≤ 0 on a log axis)
-    /// breaks the line there.
+    /// breaks the line there. (Serialized with non-finite values as `null`.)
+    #[serde(with = "nan_pairs")]
     pub points: Vec<(f64, f64)>,
     /// Stroke style.
     pub style: LineStyle,
@@ -271,6 +272,7 @@ pub(crate) fn finite_extent(v: impl Iterator<Item = f64>) -> Option<(f64, f64)> 
 #[serde(default)]
 pub struct Polyline {
     /// `(x, y)` points in data units; non-finite points break the line.
+    #[serde(with = "nan_pairs")]
     pub points: Vec<(f64, f64)>,
     /// Stroke style.
     pub style: LineStyle,
@@ -310,7 +312,9 @@ pub struct HeatMap {
     pub x: Vec<f64>,
     /// Cell centres along y (`n_y`), strictly increasing.
     pub y: Vec<f64>,
-    /// Values, `z[ix * n_y + iy]`.
+    /// Values, `z[ix * n_y + iy]`; non-finite values are drawn grey (and serialized as
+    /// `null`).
+    #[serde(with = "nan_values")]
     pub z: Vec<f64>,
     /// Colour scale.
     pub scale: ColorScale,
@@ -335,6 +339,7 @@ pub struct ScatterGroup {
     /// Legend entry; empty names are left out of the legend.
     pub name: String,
     /// `(x, y)` points; non-finite points are skipped.
+    #[serde(with = "nan_pairs")]
     pub points: Vec<(f64, f64)>,
     /// Palette index (see [`crate::OKABE_ITO`]); `None` uses the group's position.
     pub color: Option<usize>,
@@ -377,4 +382,39 @@ pub struct Panels {
     pub columns: usize,
     /// The charts, row by row.
     pub charts: Vec<Chart>,
+}
+
+/// Serde for `Vec<f64>` that writes non-finite values as `null` and reads `null` back as NaN
+/// (JSON has no NaN, and a map's z routinely contains failed points).
+mod nan_values {
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    pub fn serialize<S: Serializer>(v: &[f64], s: S) -> Result<S::Ok, S::Error> {
+        let o: Vec<Option<f64>> = v.iter().map(|x| x.is_finite().then_some(*x)).collect();
+        o.serialize(s)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
+        let o: Vec<Option<f64>> = Vec::deserialize(d)?;
+        Ok(o.into_iter().map(|x| x.unwrap_or(f64::NAN)).collect())
+    }
+}
+
+/// Serde for `Vec<(f64, f64)>` with non-finite coordinates as `null` (see [`nan_values`]).
+mod nan_pairs {
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    type Pair = (Option<f64>, Option<f64>);
+
+    pub fn serialize<S: Serializer>(v: &[(f64, f64)], s: S) -> Result<S::Ok, S::Error> {
+        let f = |x: f64| x.is_finite().then_some(x);
+        let o: Vec<Pair> = v.iter().map(|&(x, y)| (f(x), f(y))).collect();
+        o.serialize(s)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<(f64, f64)>, D::Error> {
+        let o: Vec<Pair> = Vec::deserialize(d)?;
+        let f = |x: Option<f64>| x.unwrap_or(f64::NAN);
+        Ok(o.into_iter().map(|(x, y)| (f(x), f(y))).collect())
+    }
 }
