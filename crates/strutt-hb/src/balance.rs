@@ -211,7 +211,9 @@ impl HarmonicBalance {
             }
         }
         let n = fourier::dim(h);
-        let p = 2 * h + jmax;
+        // χ̂, σ̂ up to 3H + J: the residual needs kχ up to 2H, the truncation estimate up
+        // to 3H.
+        let p = 3 * h + jmax;
         Ok(HarmonicBalance {
             h,
             n,
@@ -226,8 +228,8 @@ impl HarmonicBalance {
             pieces: Vec::with_capacity(16),
             chi: vec![[0.0; 2]; p + 1],
             sigma: vec![[0.0; 2]; p + 1],
-            w: vec![[0.0; 2]; 2 * h + 1],
-            v: vec![[0.0; 2]; 2 * h + 1],
+            w: vec![[0.0; 2]; 3 * h + 1],
+            v: vec![[0.0; 2]; 3 * h + 1],
             jnl: vec![0.0; n * n],
             scratch: vec![0.0; n],
             lu: crate::linalg::DenseLu::new(n),
@@ -357,12 +359,15 @@ impl HarmonicBalance {
         }
     }
 
-    /// Exact Fourier coefficients of χ and σ up to order 2H + J from the pieces
-    /// (χ = 1 − separated, σ = 1 − separated − 2·back), then those of kχ and kσ up to 2H
-    /// by convolution with k̂, stored as (C_p, S_p) = (1/2π)∫ g (cos pθ, sin pθ) dθ.
-    fn coefficients(&mut self) {
-        let p_max = self.chi.len() - 1;
-        for c in self.chi.iter_mut().chain(self.sigma.iter_mut()) {
+    /// Exact Fourier coefficients of χ and σ up to order `w_max` + J from the pieces
+    /// (χ = 1 − separated, σ = 1 − separated − 2·back), then those of kχ and kσ up to
+    /// `w_max` by convolution with k̂, stored as (C_p, S_p) = (1/2π)∫ g (cos pθ, sin pθ) dθ.
+    fn coefficients(&mut self, w_max: usize) {
+        let p_max = w_max + self.jmax;
+        for c in self.chi[..=p_max]
+            .iter_mut()
+            .chain(self.sigma[..=p_max].iter_mut())
+        {
             *c = [0.0; 2];
         }
         self.chi[0][0] = 1.0;
@@ -410,7 +415,7 @@ impl HarmonicBalance {
             let e = g[q.unsigned_abs()];
             if q >= 0 { (e[0], e[1]) } else { (e[0], -e[1]) }
         };
-        for p in 0..=2 * self.h {
+        for p in 0..=w_max {
             let (mut wr, mut wi) = at(&self.chi, p as isize);
             let (mut vr, mut vi) = at(&self.sigma, p as isize);
             for &(j, kr, ki) in &self.stiff {
@@ -470,7 +475,7 @@ impl HarmonicBalance {
     /// N(z) = P[k f(x)] into `out`, and J = ∂N/∂z (row-major) kept in the workspace.
     fn nonlinear(&mut self, z: &[f64], out: &mut [f64]) {
         self.update_pieces(z);
-        self.coefficients();
+        self.coefficients(2 * self.h);
         self.assemble_stiffness();
         let n = self.n;
         for (i, o) in out.iter_mut().enumerate() {
@@ -541,6 +546,47 @@ impl HarmonicBalance {
         for &(o, fs, fc) in &self.forcing {
             jw[cos_index(o)] -= 2.0 * fs * omega;
             jw[sin_index(o)] -= 2.0 * fc * omega;
+        }
+    }
+
+    /// Estimated relative truncation error of the solution `z` at Ω (see
+    /// [`crate::truncation`]): the harmonics H+1..2H of k f(x) that the H-system drops,
+    /// r_p, exactly from the pieces, each divided by |1 − p²Ω² + 2iζpΩ|, relative to the
+    /// dynamic part of z: sqrt(Σ |r_p|² / |d_p|²) / ‖z_dyn‖₂.
+    pub fn truncation_error(&mut self, z: &[f64], omega: f64) -> f64 {
+        let h = self.h;
+        self.update_pieces(z);
+        self.coefficients(3 * h);
+        let w = &self.w;
+        let cc = |p: isize| w[p.unsigned_abs()][0];
+        let ss = |p: isize| {
+            let s = w[p.unsigned_abs()][1];
+            if p >= 0 { s } else { -s }
+        };
+        let mut err2 = 0.0;
+        for p in h + 1..=2 * h {
+            let pi = p as isize;
+            // Rows a_p, b_p of P[kχ x] − b P[kσ] (same product-to-sum rules as J).
+            let mut ra = 2.0 * cc(pi) * z[0] - self.b * 2.0 * self.v[p][0];
+            let mut rb = 2.0 * ss(pi) * z[0] - self.b * 2.0 * self.v[p][1];
+            for l in 1..=h {
+                let li = l as isize;
+                let (a, b) = (z[cos_index(l)], z[sin_index(l)]);
+                ra += (cc(pi - li) + cc(pi + li)) * a + (ss(li + pi) + ss(li - pi)) * b;
+                rb += (ss(pi + li) + ss(pi - li)) * a + (cc(pi - li) - cc(pi + li)) * b;
+            }
+            let pf = p as f64;
+            let dre = 1.0 - pf * pf * omega * omega;
+            let dim = 2.0 * self.zeta * pf * omega;
+            err2 += (ra * ra + rb * rb) / (dre * dre + dim * dim);
+        }
+        let dyn2: f64 = z[1..].iter().map(|v| v * v).sum();
+        if err2 == 0.0 {
+            0.0
+        } else if dyn2 == 0.0 {
+            f64::INFINITY
+        } else {
+            (err2 / dyn2).sqrt()
         }
     }
 

@@ -78,6 +78,9 @@ pub const MIN_SAMPLES: usize = 64;
 /// extremum of a degree-H polynomial on average; 8 leave margin, and intervals without a
 /// sign change but with an extremum of x are checked by Newton on x' as well.
 pub const SAMPLES_PER_HARMONIC: usize = 8;
+/// Root tolerance in θ (rad): far below any physical time scale, above the rounding floor
+/// of the Newton step near an extremum.
+const ROOT_TOL: f64 = 1e-14;
 /// Newton/bisection iterations for a root in a bracket.
 const ROOT_ITERS: usize = 60;
 
@@ -159,13 +162,24 @@ impl Grid {
     /// if the extremum crosses the level, the two roots on either side.
     pub fn level_crossings(&self, z: &[f64], level: f64, roots: &mut Vec<f64>) {
         let m = self.m;
+        // Between samples δ apart, x can exceed its end values by at most
+        // max|x''| δ² / 8 ≤ Σ k² |c_k| δ² / 8 (Taylor about the extremum): intervals whose
+        // end values are farther than that from the level cannot hide a crossing.
+        let delta = 2.0 * PI / m as f64;
+        let h = harmonics_of(z.len());
+        let x2: f64 = (1..=h)
+            .map(|k| (k * k) as f64 * z[cos_index(k)].hypot(z[sin_index(k)]))
+            .sum();
+        let excursion = x2 * delta * delta / 8.0;
         for i in 0..m {
             let j = (i + 1) % m;
             let (ta, tb) = (self.theta(i), self.theta(i) + 2.0 * PI / m as f64);
             let (ga, gb) = (self.x[i] - level, self.x[j] - level);
             if (ga > 0.0) != (gb > 0.0) {
                 roots.push(wrap(bracketed_root(z, level, 0, ta, tb, ga)));
-            } else if (self.dx[i] > 0.0) != (self.dx[j] > 0.0) {
+            } else if (self.dx[i] > 0.0) != (self.dx[j] > 0.0)
+                && ga.abs().min(gb.abs()) <= excursion
+            {
                 let te = bracketed_root(z, 0.0, 1, ta, tb, self.dx[i]);
                 let ge = eval(z, te)[0] - level;
                 if (ge > 0.0) != (ga > 0.0) {
@@ -239,7 +253,7 @@ fn bracketed_root(z: &[f64], level: f64, order: usize, a: f64, b: f64, ga: f64) 
         } else {
             0.5 * (lo + hi)
         };
-        if (next - t).abs() <= 4.0 * f64::EPSILON * (1.0 + t.abs()) || hi - lo <= f64::EPSILON {
+        if (next - t).abs() <= ROOT_TOL || hi - lo <= ROOT_TOL {
             return next;
         }
         t = next;

@@ -1,9 +1,8 @@
 //! The number of harmonics H: fixed, or chosen automatically from an estimate of the
-//! truncation error.
+//! truncation error ([`crate::HarmonicBalance::truncation_error`]).
 //!
-//! Estimate: pad the solution z (H harmonics) with zeros to 2H harmonics and evaluate the
-//! residual there. Rows 0..H vanish (z solves the H-system); rows H+1..2H are the
-//! harmonics of k f(x) that the H-system drops, r_p. Harmonic p of the response error is
+//! Estimate: the residual of the H-solution z in the 2H-system, i.e. the harmonics
+//! H+1..2H of k f(x) that the H-system drops, r_p (exact, from the contact pieces). Harmonic p of the response error is
 //! then ≈ r_p / |1 − p²Ω² + 2iζpΩ| (the diagonal of the operator, exact for κ = 0, b = 0),
 //! and the estimate is ‖δ‖₂ / ‖z_dyn‖₂, the error relative to the dynamic part of x.
 //! For the linear drive the coefficients decay geometrically and so does the estimate; with
@@ -11,7 +10,6 @@
 
 use crate::balance::HarmonicBalance;
 use crate::error::HbError;
-use crate::fourier::{cos_index, harmonics_of, sin_index};
 use serde::{Deserialize, Serialize};
 use strutt_model::Params;
 
@@ -98,56 +96,6 @@ impl Harmonics {
     }
 }
 
-/// Truncation-error estimator for solutions with H harmonics (holds a 2H workspace).
-#[derive(Debug, Clone)]
-pub struct TruncationEstimator {
-    h: usize,
-    zeta: f64,
-    wide: HarmonicBalance,
-    zpad: Vec<f64>,
-    r: Vec<f64>,
-}
-
-impl TruncationEstimator {
-    /// Estimator for `params` and H.
-    pub fn new(params: &Params, h: usize) -> Result<Self, HbError> {
-        let wide = HarmonicBalance::new(params, 2 * h)?;
-        let n = wide.dim();
-        Ok(TruncationEstimator {
-            h,
-            zeta: params.zeta,
-            wide,
-            zpad: vec![0.0; n],
-            r: vec![0.0; n],
-        })
-    }
-
-    /// Estimated relative truncation error of the solution `z` (2H + 1 coefficients) at Ω.
-    pub fn estimate(&mut self, z: &[f64], omega: f64) -> f64 {
-        let h = harmonics_of(z.len());
-        debug_assert_eq!(h, self.h);
-        self.zpad.fill(0.0);
-        self.zpad[..z.len()].copy_from_slice(z);
-        self.wide.residual(&self.zpad, omega, &mut self.r);
-        let mut err2 = 0.0;
-        for p in h + 1..=2 * h {
-            let pf = p as f64;
-            let re = 1.0 - pf * pf * omega * omega;
-            let im = 2.0 * self.zeta * pf * omega;
-            let d2 = re * re + im * im;
-            err2 += (self.r[cos_index(p)].powi(2) + self.r[sin_index(p)].powi(2)) / d2;
-        }
-        let dyn2: f64 = z[1..].iter().map(|v| v * v).sum();
-        if err2 == 0.0 {
-            0.0
-        } else if dyn2 == 0.0 {
-            f64::INFINITY
-        } else {
-            (err2 / dyn2).sqrt()
-        }
-    }
-}
-
 /// The linear (b = 0) harmonic-balance solution at one Ω.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct LinearSolution {
@@ -177,7 +125,7 @@ pub fn solve_linear(
         let mut hb = HarmonicBalance::new(&p, h)?;
         let mut z = vec![0.0; hb.dim()];
         hb.full_contact_solution(omega, &mut z)?;
-        let truncation_error = TruncationEstimator::new(&p, h)?.estimate(&z, omega);
+        let truncation_error = hb.truncation_error(&z, omega);
         Ok(LinearSolution {
             z,
             harmonics: h,
