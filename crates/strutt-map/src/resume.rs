@@ -59,7 +59,8 @@ pub struct Checkpoint<'a> {
 /// chunks under `cost`, in the current rayon pool (one task per chunk), reusing and
 /// writing chunk files when `checkpoint` is given. `progress(points)` is called as points
 /// are read back or computed. The returned block is bitwise independent of the thread
-/// count, of the chunk count and of any interruption.
+/// count, of the chunk count and of any interruption. The chunks are returned in order
+/// (contiguous, covering `range`): see [`crate::shard::assemble`] and [`Block::concat`].
 pub fn compute_resumable(
     spec: &MapSpec,
     range: Range<usize>,
@@ -67,7 +68,7 @@ pub fn compute_resumable(
     cost: &CostModel,
     checkpoint: Option<Checkpoint<'_>>,
     progress: &(dyn Fn(usize) + Sync),
-) -> Result<(Block, ResumeStats), ShardError> {
+) -> Result<(Vec<Block>, ResumeStats), ShardError> {
     let omega = spec.x.values();
     let ny = spec.y.n;
     let grid = [omega.len(), ny];
@@ -150,14 +151,7 @@ pub fn compute_resumable(
     for (i, b) in computed {
         done[i] = Some(b?);
     }
-    let mut out = Block {
-        range: range.start..range.start,
-        ..Block::default()
-    };
-    for b in done.into_iter().flatten() {
-        out.append(b);
-    }
-    Ok((out, stats))
+    Ok((done.into_iter().flatten().collect(), stats))
 }
 
 /// Remove a progress directory and its chunk files (after the final output is written).
@@ -195,7 +189,12 @@ mod tests {
         );
         let all = 0..19 * 11;
         let cost = CostModel::default();
+        let run = |cp: Option<Checkpoint<'_>>| {
+            let (b, s) = compute_resumable(&spec, all.clone(), 8, &cost, cp, &|_| {}).unwrap();
+            (Block::concat(b), s)
+        };
         let (plain, _) = compute_resumable(&spec, all.clone(), 1, &cost, None, &|_| {}).unwrap();
+        let plain = Block::concat(plain);
         let dir = std::env::temp_dir().join(format!("strutt-resume-{}", std::process::id()));
         let _ = clear(&dir);
         let id = serde_json::json!({"test": 1});
@@ -203,7 +202,7 @@ mod tests {
             dir: &dir,
             identity: &id,
         });
-        let (a, s) = compute_resumable(&spec, all.clone(), 8, &cost, cp, &|_| {}).unwrap();
+        let (a, s) = run(cp);
         assert_eq!(a, plain);
         assert_eq!((s.reused, s.computed), (0, 8));
         // Simulate an interrupt: lose two chunks, truncate one, leave a temp file.
@@ -213,7 +212,7 @@ mod tests {
         let bytes = std::fs::read(name(4)).unwrap();
         std::fs::write(name(4), &bytes[..bytes.len() / 2]).unwrap();
         std::fs::write(dir.join(".chunk-0005-of-0008.chunk.1.tmp"), b"partial").unwrap();
-        let (b, s) = compute_resumable(&spec, all.clone(), 8, &cost, cp, &|_| {}).unwrap();
+        let (b, s) = run(cp);
         assert_eq!(b, plain);
         assert_eq!((s.reused, s.computed, s.discarded), (5, 3, 1));
         // Chunks of another map are not reused.
@@ -222,7 +221,7 @@ mod tests {
             dir: &dir,
             identity: &other,
         });
-        let (_, s) = compute_resumable(&spec, all, 8, &cost, cp2, &|_| {}).unwrap();
+        let (_, s) = run(cp2);
         assert_eq!((s.reused, s.computed, s.discarded), (0, 8, 8));
         clear(&dir).unwrap();
         assert!(!dir.exists());

@@ -365,6 +365,21 @@ impl Block {
         self.residual.extend(other.residual);
         self.stable.extend(other.stable);
     }
+    /// Concatenate contiguous blocks (in order) into one.
+    pub fn concat(blocks: Vec<Block>) -> Block {
+        let start = blocks.first().map_or(0, |b| b.range.start);
+        let mut out = Block::with_capacity(start..start);
+        let n: usize = blocks.iter().map(Block::len).sum();
+        out.trace.reserve(n);
+        out.det.reserve(n);
+        out.rho.reserve(n);
+        out.residual.reserve(n);
+        out.stable.reserve(n);
+        for b in blocks {
+            out.append(b);
+        }
+        out
+    }
     /// Points held.
     pub fn len(&self) -> usize {
         self.range.len()
@@ -443,9 +458,10 @@ pub fn compute_range(
 }
 
 /// Assemble the full raster of `spec` from `blocks` (sorted by start, contiguous, covering
-/// the grid; checked by the caller, e.g. [`check_shards`]). The result is bitwise the
-/// raster [`crate::raster()`] computes.
-pub fn assemble(spec: &MapSpec, blocks: &[Block]) -> Raster {
+/// the grid; checked by the caller, e.g. [`blocks_for`]). The result is bitwise the raster
+/// [`crate::raster()`] computes. Each block is dropped once copied, so the peak memory is
+/// about the blocks' plus one chunk, not blocks plus raster.
+pub fn assemble(spec: &MapSpec, blocks: Vec<Block>) -> Raster {
     let omega = spec.x.values();
     let y = spec.y.values();
     let (nx, ny) = (omega.len(), y.len());
@@ -796,6 +812,13 @@ pub fn read_shards(inputs: &[PathBuf]) -> Result<Vec<ShardFile>, ShardError> {
 }
 
 /// First differing field of two identities (dotted path) and the two values, if any.
+pub fn identity_difference(
+    a: &serde_json::Value,
+    b: &serde_json::Value,
+) -> Option<(String, String, String)> {
+    first_difference(a, b, "")
+}
+
 fn first_difference(
     a: &serde_json::Value,
     b: &serde_json::Value,
@@ -1037,7 +1060,7 @@ mod tests {
                 .into_iter()
                 .map(|r| compute_range(&s, r, &|_| {}))
                 .collect();
-            let r = assemble(&s, &blocks);
+            let r = assemble(&s, blocks);
             // Bitwise: compare the bits, not the values (NaN-safe, −0 vs 0).
             let bits = |v: &Vec<Vec<f64>>| -> Vec<u64> {
                 v.iter().flatten().map(|x| x.to_bits()).collect()
