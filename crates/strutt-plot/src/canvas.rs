@@ -3,6 +3,7 @@
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use plotters::style::FontTransform;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use crate::PlotError;
@@ -23,6 +24,8 @@ const DASH: (f64, f64) = (13.0, 8.0);
 const DOT: (f64, f64) = (3.0, 6.0);
 /// Marker radius in pixels.
 const MARKER_R: f64 = 7.0;
+/// Downward shift (fraction of the font size) of top-anchored text in bitmaps.
+const BITMAP_TOP_SHIFT: f64 = 0.12;
 /// Padding around label text inside its halo.
 const HALO_PAD: f64 = 3.0;
 
@@ -60,6 +63,14 @@ impl<DB: DrawingBackend> Canvas<'_, DB> {
 
     /// Draws `s` with its top-left corner at `(x, y)`.
     pub fn text_at(&self, s: &str, (x, y): (f64, f64), st: &TextStyle) -> Result<(), PlotError> {
+        // plotters' ab_glyph rasterizer puts the baseline at half the font size below a
+        // top anchor, ~12 % of the size higher than the SVG backend's 0.76 em; compensate
+        // so text sits centred in its halo in PNG as in SVG.
+        let y = if self.bitmap && matches!(st.font.get_transform(), FontTransform::None) {
+            y + BITMAP_TOP_SHIFT * st.font.get_size()
+        } else {
+            y
+        };
         let st = st.clone().pos(Pos::new(HPos::Left, VPos::Top));
         self.area
             .draw(&Text::new(s.to_string(), ip((x, y)), st))
@@ -147,6 +158,12 @@ impl<DB: DrawingBackend> Canvas<'_, DB> {
     ) -> Result<(), PlotError> {
         match ls {
             LineStyle::Solid => self.path(run, c, LINE_WIDTH),
+            // The bitmap brush lengthens every piece by its width − 1, so shorten the "on"
+            // part to keep the same look as the SVG's butt-capped strokes.
+            LineStyle::Dashed if self.bitmap => {
+                dash_each(self, run, (DASH.0 - 2.0, DASH.1 + 2.0), c)
+            }
+            LineStyle::Dotted if self.bitmap => dash_each(self, run, (0.5, DOT.0 + DOT.1 - 0.5), c),
             LineStyle::Dashed => dash_each(self, run, DASH, c),
             LineStyle::Dotted => dash_each(self, run, DOT, c),
             LineStyle::Points(r) => {

@@ -23,6 +23,8 @@
 //! # Ok::<(), strutt_plot::PlotError>(())
 //! ```
 
+#![warn(missing_docs)]
+
 mod canvas;
 mod charts;
 mod geom;
