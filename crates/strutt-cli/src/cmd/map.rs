@@ -1,15 +1,517 @@
-//! `strutt map` (placeholder until its solver lands; exits 2 with a clear message).
-use crate::common::CliError;
+//! `strutt map`: stability map over Ω × κ (or Ω × ζ) with traced tongue boundaries.
+//!
+//! Everything is validated (axes, parameters, memory estimate) before any work starts;
+//! outputs are written only after every computation succeeded, each atomically, with bytes
+//! that do not depend on `--threads`.
 
-/// Arguments of `strutt map`.
+use crate::common::{CaseArgs, CliError, Provenance, default_out, progress, to_json};
+use serde::Serialize;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use strutt_map::chart::{self, OperatingPoint};
+use strutt_map::json::{MapFile, write_json};
+use strutt_map::spec::{RASTER_BYTES_PER_CELL, y_of};
+use strutt_map::tongue::{orders_in, trace_orders};
+use strutt_map::{Axis, FieldNames, MapError, MapSpec, Plane, Raster, StabilityMap, Tongues};
+use strutt_model::Case;
+
+/// Default Ω axis.
+const DEFAULT_OMEGA: Axis = Axis {
+    min: 0.2,
+    max: 4.0,
+    n: 400,
+};
+/// Default κ axis.
+const DEFAULT_KAPPA: Axis = Axis {
+    min: 0.0,
+    max: 1.0,
+    n: 200,
+};
+/// Largest grid of the undamped companion map of the Ince–Strutt pair (a chart needs no
+/// more than about one cell per pixel).
+const PAIR_MAX: (usize, usize) = (600, 300);
+/// Bytes per cell held by the charts besides the raster (the f64 exponent grid).
+const CHART_BYTES_PER_CELL: u64 = 8;
+
+/// `--kappa`: an axis `MIN:MAX:N` (Ω × κ map) or one value `K` (κ of an Ω × ζ map).
+#[derive(Debug, Clone, Copy)]
+enum KappaArg {
+    Axis(Axis),
+    Value(f64),
+}
+
+fn parse_kappa(s: &str) -> Result<KappaArg, String> {
+    if s.contains(':') {
+        Axis::parse(s).map(KappaArg::Axis)
+    } else {
+        s.trim()
+            .parse::<f64>()
+            .map(KappaArg::Value)
+            .map_err(|_| format!("`{s}`: expected MIN:MAX:N (an axis) or a number (κ)"))
+    }
+}
+
+/// Stability map over a grid of Ω and κ (default) or Ω and ζ, with the instability tongues
+/// traced as curves (zeros of g± = tr Φ ∓ (1 + det Φ), to 1e-10 in Ω) and each tongue's
+/// critical κ. Writes map.json and, unless --no-plots, map.svg/png (heat map of the Floquet
+/// exponent) and map_pair.svg/png (undamped and damped maps side by side, Ω × κ only).
+/// The case's [map] section gives default axes; flags override.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Remaining arguments (ignored until the command is built).
-    #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
-    rest: Vec<String>,
+    /// Case file (TOML, or JSON by extension). Without it, flags give the parameters.
+    case: Option<PathBuf>,
+    /// Ω axis MIN:MAX:N, endpoints included (default: the case's [map] omega, else 0.2:4:400).
+    #[arg(long, value_name = "MIN:MAX:N", value_parser = Axis::parse)]
+    omega: Option<Axis>,
+    /// κ axis MIN:MAX:N within [0, 1] (default 0:1:200); or one value K, the κ of an Ω × ζ map.
+    #[arg(long, value_name = "MIN:MAX:N|K", value_parser = parse_kappa)]
+    kappa: Option<KappaArg>,
+    /// ζ axis MIN:MAX:N within [0, 1]: makes an Ω × ζ map.
+    #[arg(long = "zeta-axis", value_name = "MIN:MAX:N", value_parser = Axis::parse)]
+    zeta_axis: Option<Axis>,
+    /// Damping ratio ζ ≥ 0 of an Ω × κ map.
+    #[arg(long)]
+    zeta: Option<f64>,
+    /// Mean force F̄ (recorded; does not affect stability).
+    #[arg(long)]
+    fbar: Option<f64>,
+    /// STE amplitude η (recorded; does not affect stability).
+    #[arg(long)]
+    eta: Option<f64>,
+    /// Backlash b̄ (recorded; the map is the zero-backlash linear mesh).
+    #[arg(long)]
+    backlash: Option<f64>,
+    /// Relative accuracy of the multipliers (default: the case's [floquet] tolerance, else 1e-10).
+    #[arg(long)]
+    tolerance: Option<f64>,
+    /// Worker threads (default: one per core). The results do not depend on it.
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Output directory (default reports/out/<case>/map).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Write map.json only.
+    #[arg(long)]
+    no_plots: bool,
+    /// Print a JSON summary instead of a table.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Summary printed with `--json`.
+#[derive(Serialize)]
+struct Summary<'a> {
+    out_dir: String,
+    files: Vec<String>,
+    plane: Plane,
+    shape: [usize; 2],
+    stable_fraction: f64,
+    liouville_residual_max: f64,
+    critical: &'a [strutt_map::Critical],
+    closed_orders: &'a [u32],
+}
+
+fn input(e: MapError) -> CliError {
+    CliError::Input(e.to_string())
+}
+
+/// Key of the map command's arguments (without output flags) in a map's identity.
+pub const IDENTITY_ARGV: &str = "argv";
+
+/// A resolved and validated `strutt map` invocation, before any computation.
+#[derive(Debug, Clone)]
+pub struct Prepared {
+    /// The case, with flag overrides applied.
+    pub case: Case,
+    /// The case arguments used (for provenance).
+    pub case_args: CaseArgs,
+    /// The map to compute.
+    pub spec: MapSpec,
+    /// Whether a case file was given (an operating point to mark).
+    pub has_case: bool,
+    /// What identifies this map (tool version, arguments, case, parameters, options, plane,
+    /// axes): shards of one map carry it, and `strutt merge` checks it.
+    pub identity: serde_json::Value,
+}
+
+/// The map command's arguments that define the map (not `--out`, `--threads`, `--json`),
+/// canonically formatted (floats in shortest round-trip form, so they re-parse exactly).
+pub fn canonical_argv(args: &Args) -> Vec<String> {
+    let mut v = Vec::new();
+    if let Some(c) = &args.case {
+        v.push(c.display().to_string());
+    }
+    let axis = |a: &Axis| format!("{}:{}:{}", a.min, a.max, a.n);
+    let mut push = |flag: &str, val: Option<String>| {
+        if let Some(val) = val {
+            v.push(flag.to_string());
+            v.push(val);
+        }
+    };
+    push("--omega", args.omega.as_ref().map(axis));
+    push(
+        "--kappa",
+        args.kappa.map(|k| match k {
+            KappaArg::Axis(a) => axis(&a),
+            KappaArg::Value(x) => format!("{x}"),
+        }),
+    );
+    push("--zeta-axis", args.zeta_axis.as_ref().map(axis));
+    push("--zeta", args.zeta.map(|x| format!("{x}")));
+    push("--fbar", args.fbar.map(|x| format!("{x}")));
+    push("--eta", args.eta.map(|x| format!("{x}")));
+    push("--backlash", args.backlash.map(|x| format!("{x}")));
+    push("--tolerance", args.tolerance.map(|x| format!("{x}")));
+    if args.no_plots {
+        v.push("--no-plots".into());
+    }
+    v
+}
+
+/// Resolve and validate an invocation (nothing computed, nothing written).
+pub fn prepare(args: &Args) -> Result<Prepared, CliError> {
+    let (case, case_args, spec, has_case) = resolve(args)?;
+    let identity = serde_json::json!({
+        "tool": "strutt",
+        "version": strutt_model::VERSION,
+        IDENTITY_ARGV: canonical_argv(args),
+        "case": case.name,
+        "params": spec.base,
+        "options": spec.options,
+        "plane": spec.kind,
+        "omega": spec.x,
+        "y": spec.y,
+    });
+    Ok(Prepared {
+        case,
+        case_args,
+        spec,
+        has_case,
+        identity,
+    })
+}
+
+/// Resolve the case, the axes and the plane; validate everything.
+fn resolve(args: &Args) -> Result<(Case, CaseArgs, MapSpec, bool), CliError> {
+    if args.threads == Some(0) {
+        return Err(CliError::Input(
+            "invalid `--threads` = 0: must be ≥ 1".into(),
+        ));
+    }
+    let kappa_value = match args.kappa {
+        Some(KappaArg::Value(k)) => Some(k),
+        _ => None,
+    };
+    let kappa_axis = match args.kappa {
+        Some(KappaArg::Axis(a)) => Some(a),
+        _ => None,
+    };
+    if kappa_axis.is_some() && args.zeta_axis.is_some() {
+        return Err(CliError::Input(
+            "`--kappa MIN:MAX:N` and `--zeta-axis` both give the second axis; give one".into(),
+        ));
+    }
+    // Without a case file the flags give the point; Ω is a placeholder (no operating point).
+    let has_case = args.case.is_some();
+    let omega_flag = args.omega.unwrap_or(DEFAULT_OMEGA);
+    let case_args = CaseArgs {
+        case: args.case.clone(),
+        zeta: args.zeta.or_else(|| {
+            (!has_case)
+                .then_some(args.zeta_axis.map(|a| a.min))
+                .flatten()
+        }),
+        kappa: kappa_value,
+        omega: (!has_case).then_some(omega_flag.min.max(f64::MIN_POSITIVE)),
+        fbar: args.fbar,
+        eta: args.eta,
+        backlash: args.backlash,
+    };
+    if let Some(t) = args.tolerance
+        && !t.is_finite()
+    {
+        return Err(CliError::Input(format!(
+            "invalid `--tolerance` = {t}: must be finite, in [1e-14, 1e-2]"
+        )));
+    }
+    let case = case_args.resolve()?;
+    let study = case.file.map.clone().unwrap_or_default();
+    let (x, x_name) = match (args.omega, study.omega) {
+        (Some(a), _) => (a, "--omega"),
+        (None, Some(a)) => (a, "map.omega"),
+        (None, None) => (DEFAULT_OMEGA, "--omega"),
+    };
+    let (plane, y, y_name) = match (kappa_axis, args.zeta_axis, study.kappa, study.zeta) {
+        (Some(a), _, _, _) => (Plane::OmegaKappa, a, "--kappa"),
+        (None, Some(a), _, _) => (Plane::OmegaZeta, a, "--zeta-axis"),
+        (None, None, Some(a), _) => (Plane::OmegaKappa, a, "map.kappa"),
+        (None, None, None, Some(a)) => (Plane::OmegaZeta, a, "map.zeta"),
+        (None, None, None, None) => (Plane::OmegaKappa, DEFAULT_KAPPA, "--kappa"),
+    };
+    let mut spec = match plane {
+        Plane::OmegaKappa => MapSpec::omega_kappa(x, y, case.params.clone()),
+        Plane::OmegaZeta => MapSpec::omega_zeta(x, y, case.params.clone()),
+    };
+    if let Some(t) = args
+        .tolerance
+        .or(case.file.floquet.as_ref().and_then(|f| f.tolerance))
+    {
+        spec.options.floquet.tolerance = t;
+    }
+    spec.validate_named(FieldNames {
+        x: x_name,
+        y: y_name,
+    })
+    .map_err(|e| match e {
+        MapError::Options(m) if m.contains("tolerance") => {
+            CliError::Input(format!("invalid `--tolerance`: {m}"))
+        }
+        e => input(e),
+    })?;
+    // Charts hold one more f64 per cell (the exponent grid).
+    if !args.no_plots {
+        let cells = (x.n as u64) * (y.n as u64);
+        let estimate = cells * (RASTER_BYTES_PER_CELL + CHART_BYTES_PER_CELL);
+        let cap = spec.options.memory_cap.0;
+        if estimate > cap {
+            return Err(input(MapError::TooLarge {
+                nx: x.n,
+                ny: y.n,
+                estimate,
+                cap,
+            }));
+        }
+    }
+    Ok((case, case_args, spec, has_case))
 }
 
 /// Run.
-pub fn run(_args: Args) -> Result<u8, CliError> {
-    Err(CliError::Unavailable("map"))
+pub fn run(args: Args) -> Result<u8, CliError> {
+    let prepared = prepare(&args)?;
+    let pb = progress(prepared.spec.x.n as u64, "map");
+    let raster = strutt_map::in_pool(args.threads, || {
+        strutt_map::raster(&prepared.spec, &|| pb.inc(1))
+    })
+    .map_err(input)?
+    .map_err(input)?;
+    pb.finish_and_clear();
+    finish(&args, &prepared, raster)
+}
+
+/// Output stage, shared with `strutt merge`: trace the tongues, build the charts, then write
+/// the charts and map.json (each atomically, only after all computation succeeded) and print
+/// the summary.
+pub fn finish(args: &Args, prepared: &Prepared, raster: Raster) -> Result<u8, CliError> {
+    let Prepared {
+        case,
+        case_args,
+        spec,
+        has_case,
+        ..
+    } = prepared;
+    let out_dir = args.out.clone().unwrap_or_else(|| default_out(case, "map"));
+    let threads = args.threads;
+    let tongues = if spec.options.trace.enabled {
+        let orders = orders_in(spec.x.min, spec.x.max, spec.options.trace.max_order);
+        trace_orders(spec, &orders)
+    } else {
+        Tongues::default()
+    };
+    let map = StabilityMap { raster, tongues };
+    let charts = if args.no_plots {
+        None
+    } else {
+        Some(build_charts(case, spec, &map, *has_case, threads)?)
+    };
+
+    // Write: charts, then map.json.
+    std::fs::create_dir_all(&out_dir)
+        .map_err(|e| CliError::Io(format!("cannot create {}: {e}", out_dir.display())))?;
+    let mut files = Vec::new();
+    if let Some(charts) = &charts {
+        for (stem, chart) in charts {
+            let path = out_dir.join(stem);
+            let (w, h) = chart.default_size();
+            strutt_plot::save(chart, &path, w, h)
+                .map_err(|e| CliError::Io(format!("cannot write {}: {e}", path.display())))?;
+            files.push(format!("{stem}.svg"));
+            files.push(format!("{stem}.png"));
+        }
+    }
+    let provenance = Provenance::of(case, case_args);
+    let file = MapFile {
+        extra: &provenance,
+        map: &map,
+        options: &spec.options,
+        params: &spec.base,
+    };
+    let json_path = out_dir.join("map.json");
+    write_streamed(&json_path, |w| write_json(w, &file))?;
+    files.insert(0, "map.json".into());
+
+    let r = &map.raster;
+    if args.json {
+        let s = Summary {
+            out_dir: out_dir.display().to_string(),
+            files,
+            plane: r.plane,
+            shape: [r.omega.len(), r.y.len()],
+            stable_fraction: r.stable_fraction(),
+            liouville_residual_max: r.liouville_residual_max,
+            critical: &map.tongues.critical,
+            closed_orders: &map.tongues.closed,
+        };
+        print!("{}", to_json(&s)?);
+    } else {
+        print!("{}", table(case, spec, &map, &out_dir, &files));
+    }
+    Ok(0)
+}
+
+/// Heat map of the damped map and, for Ω × κ, the Ince–Strutt pair (undamped companion map
+/// on a grid of at most [`PAIR_MAX`]).
+fn build_charts(
+    case: &Case,
+    spec: &MapSpec,
+    map: &StabilityMap,
+    has_case: bool,
+    threads: Option<usize>,
+) -> Result<Vec<(&'static str, strutt_plot::Chart)>, CliError> {
+    let op = if has_case {
+        y_of(&case.params, spec.kind).map(|y| OperatingPoint {
+            omega: case.params.omega,
+            y,
+            label: format!(
+                "operating point (Ω = {}, {} = {})",
+                case.params.omega,
+                match spec.kind {
+                    Plane::OmegaKappa => "κ",
+                    Plane::OmegaZeta => "ζ",
+                },
+                y
+            ),
+        })
+    } else {
+        None
+    };
+    let damped_title = match spec.kind {
+        Plane::OmegaKappa => format!("{}: stability map, ζ = {}", case.name, spec.base.zeta),
+        Plane::OmegaZeta => format!("{}: stability map over Ω × ζ", case.name),
+    };
+    let damped = chart::heat_map(map, &damped_title, op.as_ref());
+    let mut charts = vec![("map", strutt_plot::Chart::from(damped.clone()))];
+    if spec.kind == Plane::OmegaKappa {
+        let mut u = spec.clone();
+        u.base.zeta = 0.0;
+        u.x.n = u.x.n.min(PAIR_MAX.0);
+        u.y.n = u.y.n.min(PAIR_MAX.1);
+        let und = strutt_map::in_pool(threads, || strutt_map::compute(&u, &|| {}))
+            .map_err(input)?
+            .map_err(input)?;
+        let mut und_chart = chart::heat_map(&und, "undamped, ζ = 0", op.as_ref());
+        und_chart.legend = strutt_plot::LegendPosition::Hidden;
+        let mut d = damped;
+        d.title = format!("damped, ζ = {}", spec.base.zeta);
+        let pair = chart::ince_strutt_pair(
+            und_chart,
+            d,
+            &format!("{}: Ince–Strutt diagram, undamped and damped", case.name),
+        );
+        charts.push(("map_pair", pair.into()));
+    }
+    Ok(charts)
+}
+
+/// Stream to a temporary file beside `path`, then rename it over `path`.
+fn write_streamed(
+    path: &Path,
+    write: impl FnOnce(&mut std::fs::File) -> std::io::Result<()>,
+) -> Result<(), CliError> {
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
+    let res = (|| -> std::io::Result<()> {
+        let mut f = std::fs::File::create(&tmp)?;
+        write(&mut f)?;
+        f.flush()?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if let Err(e) = res {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(CliError::Io(format!(
+            "cannot write {}: {e}",
+            path.display()
+        )));
+    }
+    Ok(())
+}
+
+/// The human-readable summary.
+fn table(case: &Case, spec: &MapSpec, map: &StabilityMap, out: &Path, files: &[String]) -> String {
+    use std::fmt::Write as _;
+    let r = &map.raster;
+    let y_sym = match spec.kind {
+        Plane::OmegaKappa => "κ",
+        Plane::OmegaZeta => "ζ",
+    };
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "case: {}   map Ω × {y_sym}: {} × {} points, Ω ∈ [{}, {}], {y_sym} ∈ [{}, {}]{}",
+        case.name,
+        r.omega.len(),
+        r.y.len(),
+        spec.x.min,
+        spec.x.max,
+        spec.y.min,
+        spec.y.max,
+        match spec.kind {
+            Plane::OmegaKappa => format!(", ζ = {}", spec.base.zeta),
+            Plane::OmegaZeta => String::new(),
+        }
+    );
+    let _ = writeln!(
+        s,
+        "  stable fraction {:.2} %, max Liouville residual |det Φ / e^(−2ζT) − 1| = {:.1e}",
+        100.0 * r.stable_fraction(),
+        r.liouville_residual_max
+    );
+    if !map.tongues.critical.is_empty() {
+        let _ = writeln!(
+            s,
+            "  tongue  boundary           critical {y_sym}        at Ω"
+        );
+        for c in &map.tongues.critical {
+            let _ = writeln!(
+                s,
+                "  n={:<5} {:<18} {:<16.10} {:.8}{}",
+                c.order,
+                match c.kind {
+                    strutt_map::TongueKind::Flip => "μ = −1 (flip)",
+                    strutt_map::TongueKind::Divergence => "μ = +1 (divergence)",
+                },
+                c.y,
+                c.omega,
+                if c.inside_map {
+                    ""
+                } else {
+                    "  (outside the map)"
+                }
+            );
+        }
+    }
+    if !map.tongues.closed.is_empty() {
+        let list: Vec<String> = map.tongues.closed.iter().map(|n| n.to_string()).collect();
+        let _ = writeln!(
+            s,
+            "  tongues n = {} do not open inside the map",
+            list.join(", ")
+        );
+    }
+    let _ = writeln!(s, "wrote {}: {}", out.display(), files.join(", "));
+    s
 }

@@ -1,0 +1,216 @@
+//! Chart descriptions of a map for `strutt-plot` (data only; rendering is `strutt_plot`'s).
+//!
+//! The heat map shows the leading Floquet exponent λ = ln ρ / T (growth rate per unit of
+//! non-dimensional time τ = ω_n t) on a diverging scale centred on the stability limit
+//! λ = 0 (ρ = 1): blue stable, white marginal, red unstable. Unlike ρ, λ does not depend on
+//! the period length, so tongues at small Ω (long T) are not exaggerated; in the stable
+//! region λ ≥ −ζ (ρ ≥ √det Φ = e^{−ζT}).
+
+use crate::StabilityMap;
+use crate::spec::Plane;
+use crate::tongue::{Boundary, Edge, TongueKind};
+use strutt_plot::{
+    ColorScale, HeatMap, LegendPosition, LineStyle, Marker, MarkerShape, Panels, Polyline,
+    TextLabel,
+};
+
+/// Axis label of Ω.
+pub const OMEGA_LABEL: &str = "Ω = ωₑ/ωₙ (mesh / natural frequency)";
+/// Axis label of κ.
+pub const KAPPA_LABEL: &str = "κ = kₐ/kₘ (relative stiffness variation)";
+/// Axis label of ζ.
+pub const ZETA_LABEL: &str = "ζ (damping ratio)";
+/// Colour-bar label.
+pub const COLORBAR_LABEL: &str = "Floquet exponent λ = ln ρ / T   (λ > 0 unstable)";
+/// Each half of the diverging scale spans at least this fraction of the other half, so an
+/// undamped map (λ = 0 up to rounding in its stable region) is not coloured by noise.
+const MIN_HALF_FRACTION: f64 = 0.25;
+/// Smallest span of the colour scale (a map with no variation still gets a scale).
+const MIN_SPAN: f64 = 1e-3;
+/// Tongue labels sit this fraction of the y span below the top of the map …
+const LABEL_DROP: f64 = 0.06;
+/// … or this deeper drop when a label at the first height is closer than
+/// [`LABEL_MIN_GAP`] (fraction of the Ω span); with both heights taken, no label.
+const LABEL_DROP_ALT: f64 = 0.14;
+/// Minimum Ω separation (fraction of the span) of two labels at the same height.
+const LABEL_MIN_GAP: f64 = 0.14;
+/// Tongues narrower than this fraction of the Ω span at the top of the map get no label.
+const LABEL_MIN_WIDTH: f64 = 0.012;
+
+/// The operating point to mark, with its label.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OperatingPoint {
+    /// Ω.
+    pub omega: f64,
+    /// κ or ζ.
+    pub y: f64,
+    /// Label, e.g. "operating point".
+    pub label: String,
+}
+
+/// y-axis label of a plane.
+pub fn y_label(plane: Plane) -> &'static str {
+    match plane {
+        Plane::OmegaKappa => KAPPA_LABEL,
+        Plane::OmegaZeta => ZETA_LABEL,
+    }
+}
+
+/// "μ = −1" or "μ = +1".
+fn mu_text(kind: TongueKind) -> &'static str {
+    match kind {
+        TongueKind::Flip => "μ = −1",
+        TongueKind::Divergence => "μ = +1",
+    }
+}
+
+/// The heat map of λ with the traced boundaries, tongue labels and the operating point.
+pub fn heat_map(map: &StabilityMap, title: &str, op: Option<&OperatingPoint>) -> HeatMap {
+    let r = &map.raster;
+    let mut z = Vec::with_capacity(r.omega.len() * r.y.len());
+    for i in 0..r.omega.len() {
+        for j in 0..r.y.len() {
+            z.push(r.exponent(i, j));
+        }
+    }
+    let (lo, hi) = z
+        .iter()
+        .filter(|v| v.is_finite())
+        .fold((0.0f64, 0.0f64), |(a, b), &v| (a.min(v), b.max(v)));
+    let hi = hi.max(MIN_HALF_FRACTION * -lo).max(MIN_SPAN);
+    let lo = lo.min(-MIN_HALF_FRACTION * hi).min(-MIN_SPAN);
+    let (x_span, y_span) = (
+        r.omega[r.omega.len() - 1] - r.omega[0],
+        r.y[r.y.len() - 1] - r.y[0],
+    );
+    let mut overlays = Vec::new();
+    let mut labels = Vec::new();
+    let mut seen = [false; 2];
+    let mut placed: Vec<(f64, bool)> = Vec::new();
+    let orders: Vec<u32> = {
+        let mut o: Vec<u32> = map.tongues.boundaries.iter().map(|b| b.order).collect();
+        o.dedup();
+        o
+    };
+    for n in orders {
+        let edge = |e: Edge| -> Option<&Boundary> {
+            map.tongues
+                .boundaries
+                .iter()
+                .find(|b| b.order == n && b.edge == e)
+        };
+        let (l, rt) = (edge(Edge::Left), edge(Edge::Right));
+        let kind = TongueKind::of_order(n);
+        // One polyline per tongue: left edge from the top down, the tip, right edge up.
+        let mut pts: Vec<(f64, f64)> = Vec::new();
+        if let Some(b) = l {
+            pts.extend(b.points.iter().rev().map(|p| (p[0], p[1])));
+        }
+        if let Some(t) = l.or(rt).and_then(|b| b.tip) {
+            pts.push((t[0], t[1]));
+        }
+        if let Some(b) = rt {
+            pts.extend(b.points.iter().map(|p| (p[0], p[1])));
+        }
+        if pts.len() < 2 {
+            continue;
+        }
+        let k = (kind == TongueKind::Divergence) as usize;
+        let label = (!seen[k]).then(|| {
+            seen[k] = true;
+            format!(
+                "{} boundary ({})",
+                mu_text(kind),
+                match kind {
+                    TongueKind::Flip => "flip, period 2T",
+                    TongueKind::Divergence => "divergence, period T",
+                }
+            )
+        });
+        overlays.push(Polyline {
+            points: pts,
+            style: match kind {
+                TongueKind::Flip => LineStyle::Solid,
+                TongueKind::Divergence => LineStyle::Dashed,
+            },
+            color: None,
+            label,
+        });
+        // Label inside the tongue near its widest traced row.
+        if let (Some(lb), Some(rb)) = (l, rt)
+            && let (Some(lp), Some(rp)) = (lb.points.last(), rb.points.last())
+            && (rp[0] - lp[0]) >= LABEL_MIN_WIDTH * x_span
+        {
+            let x = 0.5 * (lp[0] + rp[0]);
+            // First free level (none closer than LABEL_MIN_GAP at the same height).
+            let free = |lvl: bool| {
+                !placed.iter().any(|&(px, pl): &(f64, bool)| {
+                    pl == lvl && (px - x).abs() < LABEL_MIN_GAP * x_span
+                })
+            };
+            let alt = if free(false) {
+                false
+            } else if free(true) {
+                true
+            } else {
+                continue;
+            };
+            placed.push((x, alt));
+            // Tongues are widest at the top of an Ω × κ map and at the bottom of Ω × ζ.
+            let drop = if alt { LABEL_DROP_ALT } else { LABEL_DROP };
+            let y = match r.plane {
+                Plane::OmegaKappa => r.y[r.y.len() - 1] - drop * y_span,
+                Plane::OmegaZeta => r.y[0] + drop * y_span,
+            };
+            labels.push(TextLabel {
+                x,
+                y,
+                text: format!("n={n}, {}", mu_text(kind)),
+            });
+        }
+    }
+    let markers = op
+        .filter(|p| {
+            p.omega >= r.omega[0]
+                && p.omega <= r.omega[r.omega.len() - 1]
+                && p.y >= r.y[0]
+                && p.y <= r.y[r.y.len() - 1]
+        })
+        .map(|p| Marker {
+            x: p.omega,
+            y: p.y,
+            label: Some(p.label.clone()),
+            shape: MarkerShape::Diamond,
+            color: None,
+        })
+        .into_iter()
+        .collect();
+    HeatMap {
+        title: title.to_string(),
+        x_label: OMEGA_LABEL.into(),
+        y_label: y_label(r.plane).into(),
+        x: r.omega.clone(),
+        y: r.y.clone(),
+        z,
+        scale: ColorScale::Diverging {
+            center: 0.0,
+            min: lo,
+            max: hi,
+        },
+        colorbar_label: COLORBAR_LABEL.into(),
+        overlays,
+        labels,
+        markers,
+        bands: vec![],
+        legend: LegendPosition::Auto,
+    }
+}
+
+/// The Ince–Strutt pair: the undamped map (ζ = 0) and the damped map side by side.
+pub fn ince_strutt_pair(undamped: HeatMap, damped: HeatMap, title: &str) -> Panels {
+    Panels {
+        title: title.to_string(),
+        columns: 2,
+        charts: vec![undamped.into(), damped.into()],
+    }
+}
