@@ -107,7 +107,7 @@ pub struct Simulation {
 }
 
 /// RK4 work counters (serializable copy of `StepStats`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct WorkCounts {
     /// Grid steps.
     pub steps: u64,

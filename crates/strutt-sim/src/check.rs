@@ -1,0 +1,666 @@
+//! The cross-checks of `strutt check`: the Floquet, harmonic-balance and shooting solvers
+//! refereed by long RK4 runs, each comparison with a stated tolerance and a pass/fail.
+//!
+//! (a) **Floquet vs measured growth.** At each check Ω, the homogeneous mesh
+//!     x'' + 2ζx' + k(τ)x = 0 is integrated by RK4 from (1, 0) over `growth_periods`
+//!     periods, renormalising after every period and accumulating L_j = ln |y(jT)|; the
+//!     measured rate σ is the least-squares slope of L_j against jT over the second half
+//!     of the periods (the first half lets the non-dominant solution die out). It is
+//!     compared with ln ρ / T from `strutt_floquet::analyze`; tolerance
+//!     [`GROWTH_TOLERANCE_REL`] · max(|ln ρ|/T, 1/(PT)) (a complex pair makes |y(jT)| wobble
+//!     by a bounded factor, whose effect on the slope decays like 1/(PT)). The verdicts must
+//!     agree unless the point is marginal (|ln ρ|/T within the tolerance of 0).
+//! (b) **Orbits.** At the orbit Ω: the HB orbit (`strutt_hb::periodic_response`, H automatic)
+//!     is perturbed by [`ORBIT_PERTURBATION`] of its amplitude and integrated by RK4 until
+//!     its Poincaré points repeat to [`LONG_RUN_TOLERANCE`]; the shooting orbit is found by
+//!     Newton from the end of that run. Max |Δx| over one period relative to the amplitude:
+//!     HB vs RK4 and HB vs shooting within max([`ORBIT_TOLERANCE`], [`HB_TRUNCATION_FACTOR`] ×
+//!     the HB truncation estimate); shooting vs RK4 within [`ORBIT_TOLERANCE`].
+//! (c) **Folds and jumps.** Over the window, the HB curve (`strutt_hb::frequency_response`),
+//!     the shooting curve (same continuation driver) and up/down sweeps on a grid of
+//!     `sweep_points`. HB and shooting must have the same folds, each pair within
+//!     [`FOLD_TOLERANCE_REL`] · Ω; every sweep jump must contain a fold or a period doubling
+//!     of the shooting curve in its Ω interval widened by one grid step, and every fold must
+//!     have such a jump.
+//! (d) **Stability vs reached states.** Every settled period-1 sweep point must lie on a
+//!     stable part of the shooting and of the HB curve: its amplitude within
+//!     [`BRANCH_MATCH_TOLERANCE`] of the peak amplitude from the curve interpolated at its Ω,
+//!     on a segment whose ends are not both unstable.
+
+use crate::poincare::PeriodicityOptions;
+use crate::shooting::{ShootingFrc, ShootingFrcOptions, ShootingOptions, orbit_samples, shoot};
+use crate::sweep::{PointOptions, PointOutcome, SweepOptions, SweepResult, steady_state, sweep};
+use serde::{Deserialize, Serialize};
+use strutt_floquet::{FloquetOptions, Verdict, analyze};
+use strutt_hb::{Frc, FrcOptions, ResponseOptions, frequency_response, periodic_response};
+use strutt_model::case::Axis;
+use strutt_model::system::AsSystem;
+use strutt_model::{GearMesh, Params};
+use strutt_ode::Rk4;
+
+/// Relative tolerance of the measured growth rate (see (a)).
+pub const GROWTH_TOLERANCE_REL: f64 = 0.02;
+/// Perturbation of the HB orbit's initial state before the long run, relative to its
+/// amplitude.
+pub const ORBIT_PERTURBATION: f64 = 0.01;
+/// Periodicity tolerance ending the long RK4 run of (b).
+pub const LONG_RUN_TOLERANCE: f64 = 1e-10;
+/// Period cap of the long RK4 run of (b).
+pub const LONG_RUN_MAX_PERIODS: usize = 5000;
+/// Orbit-difference tolerance floor (relative to the amplitude): RK4 error and the
+/// remnant of the transient.
+pub const ORBIT_TOLERANCE: f64 = 1e-6;
+/// HB-vs-time-domain tolerance in units of the HB truncation estimate.
+pub const HB_TRUNCATION_FACTOR: f64 = 10.0;
+/// Fold-location tolerance relative to Ω (HB vs shooting).
+pub const FOLD_TOLERANCE_REL: f64 = 1e-3;
+/// Amplitude tolerance (relative to the peak amplitude of the curve) for a sweep point to
+/// lie on a continuation curve.
+pub const BRANCH_MATCH_TOLERANCE: f64 = 0.02;
+/// Default least number of periods of the growth measurement.
+pub const DEFAULT_GROWTH_PERIODS: usize = 60;
+/// The growth measurement covers at least this non-dimensional time (so that the wobble
+/// of a complex pair averages out of the slope at every Ω).
+pub const GROWTH_MIN_TIME: f64 = 4000.0;
+/// Relative slack on a curve segment's Ω range (the continuation places its last point on
+/// the window boundary only to the refinement tolerance).
+const SEGMENT_SLACK: f64 = 1e-9;
+/// Default sweep grid points over the window.
+pub const DEFAULT_SWEEP_POINTS: usize = 57;
+/// Default window of (c), (d): around the primary resonance Ω ≈ 1.
+pub const DEFAULT_WINDOW: (f64, f64) = (0.6, 1.4);
+/// Largest continuation step for the check curves (dense enough to interpolate).
+pub const CHECK_DS_MAX: f64 = 0.02;
+
+/// Errors of the checks (invalid input or a solver that could not run at all).
+#[derive(Debug, thiserror::Error, Clone, PartialEq)]
+pub enum CheckError {
+    /// Invalid option.
+    #[error("invalid `{field}` = {value}: must be {allowed}")]
+    Invalid {
+        /// Name.
+        field: &'static str,
+        /// Value.
+        value: String,
+        /// Allowed.
+        allowed: String,
+    },
+    /// A solver failed.
+    #[error("{solver} failed: {message}")]
+    Solver {
+        /// Which.
+        solver: &'static str,
+        /// Its message.
+        message: String,
+    },
+}
+
+fn solver(solver: &'static str) -> impl Fn(String) -> CheckError {
+    move |message| CheckError::Solver { solver, message }
+}
+
+/// Options of the checks.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CheckOptions {
+    /// Ω values of check (a) (empty: the case's Ω, 1 and 2: the operating point and the
+    /// centres of the first two instability tongues).
+    pub floquet_omegas: Vec<f64>,
+    /// Ω of check (b) (default: the case's Ω).
+    pub orbit_omega: Option<f64>,
+    /// Ω window of checks (c), (d) (default [0.6, 1.4]).
+    pub window: Option<(f64, f64)>,
+    /// Sweep grid points over the window (default 57).
+    pub sweep_points: usize,
+    /// Least number of periods of the growth measurement (default 60; at least
+    /// [`GROWTH_MIN_TIME`] of non-dimensional time is covered).
+    pub growth_periods: usize,
+}
+
+impl Default for CheckOptions {
+    fn default() -> Self {
+        CheckOptions {
+            floquet_omegas: vec![],
+            orbit_omega: None,
+            window: None,
+            sweep_points: DEFAULT_SWEEP_POINTS,
+            growth_periods: DEFAULT_GROWTH_PERIODS,
+        }
+    }
+}
+
+/// One row of the check table.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CheckRow {
+    /// What is compared (with the check letter).
+    pub name: String,
+    /// First value (the solver under test).
+    pub value_a: f64,
+    /// Second value (the referee).
+    pub value_b: f64,
+    /// The compared difference (as defined in `note`).
+    pub difference: f64,
+    /// Tolerance on `difference`.
+    pub tolerance: f64,
+    /// difference ≤ tolerance (and any extra condition in `note`).
+    pub pass: bool,
+    /// Definition of the values and the difference.
+    pub note: String,
+}
+
+/// The check table.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CheckReport {
+    /// Rows.
+    pub rows: Vec<CheckRow>,
+    /// Rows that passed.
+    pub passed: usize,
+    /// Rows that failed.
+    pub failed: usize,
+    /// All passed.
+    pub all_pass: bool,
+    /// Ω of check (b).
+    pub orbit_omega: f64,
+    /// Window of (c), (d).
+    pub window: (f64, f64),
+    /// Options used.
+    pub options: CheckOptions,
+    /// The HB curve of (c) (for figures).
+    #[serde(skip)]
+    pub hb: Option<Frc>,
+    /// The shooting curve of (c).
+    #[serde(skip)]
+    pub shooting: Option<ShootingFrc>,
+    /// The sweeps of (c), (d).
+    #[serde(skip)]
+    pub sweeps: Option<SweepResult>,
+}
+
+fn row(
+    name: impl Into<String>,
+    a: f64,
+    b: f64,
+    diff: f64,
+    tol: f64,
+    note: impl Into<String>,
+) -> CheckRow {
+    CheckRow {
+        name: name.into(),
+        value_a: a,
+        value_b: b,
+        difference: diff,
+        tolerance: tol,
+        pass: diff <= tol,
+        note: note.into(),
+    }
+}
+
+/// Growth rate measured by RK4 on the homogeneous mesh (see (a)): (σ, steps per period).
+pub fn measured_growth_rate(params: &Params, periods: usize) -> (f64, usize) {
+    let m = crate::simulate::default_steps_per_period(params);
+    let t = params.period();
+    let mesh = GearMesh::new(params.clone());
+    let sys = AsSystem(mesh.homogeneous());
+    let rk = Rk4::new(t / m as f64);
+    let mut y = [1.0, 0.0];
+    let mut acc = 0.0;
+    let mut logs = Vec::with_capacity(periods + 1);
+    logs.push(0.0);
+    for _ in 0..periods {
+        rk.integrate(&sys, 0.0, &mut y, m, |_, _, _| {});
+        let n = y[0].hypot(y[1]);
+        acc += n.ln();
+        y = [y[0] / n, y[1] / n];
+        logs.push(acc);
+    }
+    // Least-squares slope over j ∈ [P/2, P].
+    let j0 = periods / 2;
+    let pts: Vec<(f64, f64)> = (j0..=periods).map(|j| (j as f64 * t, logs[j])).collect();
+    let n = pts.len() as f64;
+    let mx = pts.iter().map(|p| p.0).sum::<f64>() / n;
+    let my = pts.iter().map(|p| p.1).sum::<f64>() / n;
+    let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+    let sxx: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
+    (sxy / sxx, m)
+}
+
+fn check_growth(
+    params: &Params,
+    omegas: &[f64],
+    periods: usize,
+    rows: &mut Vec<CheckRow>,
+) -> Result<(), CheckError> {
+    for &w in omegas {
+        let p = params.with_omega(w);
+        let fr = analyze(&p, &FloquetOptions::default())
+            .map_err(|e| solver("Floquet")(e.to_string()))?;
+        let t = p.period();
+        let lam = fr.spectral_radius.ln() / t;
+        let periods = periods.max((GROWTH_MIN_TIME / t).ceil() as usize);
+        let (sigma, _) = measured_growth_rate(&p, periods);
+        let tol = GROWTH_TOLERANCE_REL * lam.abs().max(1.0 / (periods as f64 * t));
+        rows.push(row(
+            format!("(a) growth rate at Ω = {w}: ln ρ / T vs RK4"),
+            lam,
+            sigma,
+            (lam - sigma).abs(),
+            tol,
+            format!(
+                "ln ρ / T (Floquet, ρ = {:.6e}) vs least-squares slope of ln|y(jT)| over periods {}..{} of the homogeneous RK4 run",
+                fr.spectral_radius,
+                periods / 2,
+                periods
+            ),
+        ));
+        let floquet_stable = fr.verdict == Verdict::Stable;
+        let sim_stable = sigma < 0.0;
+        let marginal = lam.abs() <= tol;
+        let mut r = row(
+            format!("(a) verdict at Ω = {w}: Floquet vs RK4"),
+            if floquet_stable { 1.0 } else { 0.0 },
+            if sim_stable { 1.0 } else { 0.0 },
+            if floquet_stable == sim_stable {
+                0.0
+            } else {
+                1.0
+            },
+            0.0,
+            format!(
+                "1 = stable; Floquet {:?}, RK4 {} (σ = {sigma:.4e}){}",
+                fr.verdict,
+                if sim_stable { "decays" } else { "grows" },
+                if marginal {
+                    "; marginal point: agreement not required"
+                } else {
+                    ""
+                }
+            ),
+        );
+        r.pass = r.pass || marginal;
+        rows.push(r);
+    }
+    Ok(())
+}
+
+/// max |x_a − x_b| over matching samples.
+fn max_diff(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(p, q)| (p[1] - q[1]).abs())
+        .fold(0.0, f64::max)
+}
+
+fn check_orbits(params: &Params, omega: f64, rows: &mut Vec<CheckRow>) -> Result<(), CheckError> {
+    let p = params.with_omega(omega);
+    let hb = periodic_response(&p, &ResponseOptions::default())
+        .map_err(|e| solver("harmonic balance")(e.to_string()))?;
+    let amp = hb.amplitude.max(1e-300);
+    let hb_orbit = |pts: &[[f64; 3]]| -> Vec<[f64; 3]> {
+        pts.iter()
+            .map(|q| {
+                let d = strutt_hb::fourier::eval(&hb.coefficients, omega * q[0]);
+                [q[0], d[0], d[1] * omega]
+            })
+            .collect()
+    };
+    let y_hb0 = {
+        let d = strutt_hb::fourier::eval(&hb.coefficients, 0.0);
+        [d[0], d[1] * omega]
+    };
+    // Long RK4 run from the perturbed HB state.
+    let popts = PointOptions {
+        transient_periods: LONG_RUN_MAX_PERIODS,
+        record_periods: 2,
+        periodicity: PeriodicityOptions {
+            tolerance: LONG_RUN_TOLERANCE,
+            max_period: 1,
+        },
+        ..PointOptions::default()
+    };
+    let start = [y_hb0[0] + ORBIT_PERTURBATION * amp, y_hb0[1]];
+    let long = steady_state(&p, start, &popts);
+    if long.outcome == PointOutcome::Diverged {
+        return Err(solver("long RK4 run")(format!("diverged at Ω = {omega}")));
+    }
+    let m = popts.steps_for(&p);
+    let stride = (m / 512).max(1);
+    let rk_orbit = orbit_samples(&p, long.end_state, 1, m, stride);
+    let sopts = ShootingOptions::default();
+    let sh = shoot(&p, long.end_state, 1, &sopts).map_err(|e| solver("shooting")(e.to_string()))?;
+    let ms = sh.steps_per_period;
+    let sh_orbit = orbit_samples(&p, sh.y0, 1, ms, (ms / 512).max(1));
+    let trunc = if hb.truncation_error.is_finite() {
+        hb.truncation_error
+    } else {
+        0.0
+    };
+    let tol_hb = ORBIT_TOLERANCE.max(HB_TRUNCATION_FACTOR * trunc);
+    let d1 = max_diff(&hb_orbit(&rk_orbit), &rk_orbit) / amp;
+    rows.push(row(
+        format!("(b) orbit at Ω = {omega}: HB vs long-time RK4"),
+        hb.amplitude,
+        long.amplitude,
+        d1,
+        tol_hb,
+        format!(
+            "amplitudes (half peak-to-peak); difference = max |x_HB − x_RK4| over a period / amplitude; H = {}, truncation estimate {:.2e}; RK4 from the HB state + {ORBIT_PERTURBATION} × amplitude, settled after {} periods ({:?})",
+            hb.harmonics, trunc, long.transient_periods, long.outcome
+        ),
+    ));
+    let d2 = max_diff(&hb_orbit(&sh_orbit), &sh_orbit) / amp;
+    rows.push(row(
+        format!("(b) orbit at Ω = {omega}: HB vs shooting"),
+        hb.amplitude,
+        sh.amplitude,
+        d2,
+        tol_hb,
+        format!(
+            "difference = max |x_HB − x_shoot| over a period / amplitude; shooting {} steps/period, {} Newton iterations",
+            ms, sh.iterations
+        ),
+    ));
+    // Shooting vs long RK4 on the RK4 grid of the long run.
+    let sh_on_rk = orbit_samples(&p, sh.y0, 1, m, stride);
+    let d3 = max_diff(&sh_on_rk, &rk_orbit) / amp;
+    rows.push(row(
+        format!("(b) orbit at Ω = {omega}: shooting vs long-time RK4"),
+        sh.amplitude,
+        long.amplitude,
+        d3,
+        ORBIT_TOLERANCE,
+        "difference = max |x_shoot − x_RK4| over a period / amplitude (same RK4 grid)",
+    ));
+    let mut r = row(
+        format!("(b) stability at Ω = {omega}: HB vs shooting"),
+        if hb.stability.stable { 1.0 } else { 0.0 },
+        if sh.stable { 1.0 } else { 0.0 },
+        if hb.stability.stable == sh.stable {
+            0.0
+        } else {
+            1.0
+        },
+        0.0,
+        format!(
+            "1 = stable; ρ_HB = {:.6e}, ρ_shoot = {:.6e}; the long RK4 run returned to the orbit: {}",
+            hb.stability.spectral_radius,
+            sh.spectral_radius,
+            d3 <= ORBIT_TOLERANCE
+        ),
+    );
+    r.pass = r.pass && (sh.stable == (d3 <= ORBIT_TOLERANCE));
+    rows.push(r);
+    Ok(())
+}
+
+/// Amplitude of a curve interpolated at Ω on every segment crossing Ω: (amplitude,
+/// segment has a stable end).
+fn curve_at(points: &[(f64, f64, bool)], omega: f64) -> Vec<(f64, bool)> {
+    points
+        .windows(2)
+        .filter_map(|w| {
+            let (a, b) = (w[0], w[1]);
+            let (lo, hi) = (a.0.min(b.0), a.0.max(b.0));
+            let slack = SEGMENT_SLACK * hi.abs();
+            if omega < lo - slack || omega > hi + slack {
+                return None;
+            }
+            let t = if hi > lo {
+                (omega - a.0) / (b.0 - a.0)
+            } else {
+                0.0
+            };
+            Some((a.1 + t * (b.1 - a.1), a.2 || b.2))
+        })
+        .collect()
+}
+
+fn check_folds_and_stability(
+    params: &Params,
+    window: (f64, f64),
+    n: usize,
+    rows: &mut Vec<CheckRow>,
+) -> Result<(Frc, ShootingFrc, SweepResult), CheckError> {
+    let (lo, hi) = window;
+    let mut fo = FrcOptions::new(params, lo, hi);
+    fo.continuation.ds_max = CHECK_DS_MAX;
+    let hb =
+        frequency_response(params, &fo).map_err(|e| solver("HB continuation")(e.to_string()))?;
+    let sw = sweep(
+        params,
+        &SweepOptions::new(
+            params,
+            Axis {
+                min: lo,
+                max: hi,
+                n,
+            },
+        ),
+    )
+    .map_err(|e| solver("sweep")(e.to_string()))?;
+    let guess = sw.up.points[0].end_state;
+    let mut so = ShootingFrcOptions::new(lo, hi);
+    so.continuation.ds_max = CHECK_DS_MAX;
+    let sh = crate::shooting::shooting_frc(params, guess, &so)
+        .map_err(|e| solver("shooting continuation")(e.to_string()))?;
+    let step = (hi - lo) / (n.max(2) - 1) as f64;
+    // Completeness.
+    rows.push(row(
+        "(c) continuation reached the window end: HB, shooting",
+        if hb.complete { 1.0 } else { 0.0 },
+        if sh.outcome.is_complete() { 1.0 } else { 0.0 },
+        if hb.complete && sh.outcome.is_complete() {
+            0.0
+        } else {
+            1.0
+        },
+        0.0,
+        format!(
+            "1 = complete; HB {:?} (H = {}), shooting {:?}",
+            hb.outcome, hb.harmonics, sh.outcome
+        ),
+    ));
+    // Folds: HB vs shooting.
+    rows.push(row(
+        "(c) number of folds: HB vs shooting",
+        hb.folds.len() as f64,
+        sh.folds.len() as f64,
+        (hb.folds.len() as f64 - sh.folds.len() as f64).abs(),
+        0.0,
+        "counts of refined turning points in Ω over the window",
+    ));
+    for (i, f) in hb.folds.iter().enumerate() {
+        let w = f.point.omega;
+        let nearest = sh
+            .folds
+            .iter()
+            .map(|s| s.omega)
+            .min_by(|a, b| (a - w).abs().total_cmp(&(b - w).abs()))
+            .unwrap_or(f64::NAN);
+        let d = (nearest - w).abs();
+        rows.push(row(
+            format!("(c) fold {}: HB Ω vs shooting Ω", i + 1),
+            w,
+            nearest,
+            if d.is_finite() { d } else { f64::INFINITY },
+            FOLD_TOLERANCE_REL * w,
+            format!(
+                "HB fold at amplitude {:.5}; nearest shooting fold",
+                f.point.amplitude
+            ),
+        ));
+    }
+    // Sweep jumps vs shooting folds / period doublings.
+    let events: Vec<f64> = sh
+        .folds
+        .iter()
+        .chain(sh.period_doublings.iter())
+        .map(|o| o.omega)
+        .collect();
+    for (dir, br) in [("up", &sw.up), ("down", &sw.down)] {
+        for j in &br.jumps {
+            let (a, b) = j.interval();
+            let mid = 0.5 * (a + b);
+            let nearest = events
+                .iter()
+                .copied()
+                .min_by(|x, y| (x - mid).abs().total_cmp(&(y - mid).abs()))
+                .unwrap_or(f64::NAN);
+            let d = (nearest - mid).abs();
+            rows.push(row(
+                format!("(c) {dir}-sweep jump {a:.4} → {b:.4}: midpoint vs shooting fold"),
+                mid,
+                nearest,
+                if d.is_finite() { d } else { f64::INFINITY },
+                0.5 * (b - a) + step,
+                format!(
+                    "jump of the amplitude {:.4} → {:.4}; tolerance = half the jump interval + one Ω step ({step:.4}): the fold must lie in the interval widened by one step",
+                    j.amplitude_from, j.amplitude_to
+                ),
+            ));
+        }
+    }
+    let jumps: Vec<(f64, f64)> = sw
+        .up
+        .jumps
+        .iter()
+        .chain(sw.down.jumps.iter())
+        .map(|j| j.interval())
+        .collect();
+    for f in &sh.folds {
+        let w = f.omega;
+        let d = jumps
+            .iter()
+            .map(|&(a, b)| {
+                if w < a {
+                    a - w
+                } else if w > b {
+                    w - b
+                } else {
+                    0.0
+                }
+            })
+            .fold(f64::INFINITY, f64::min);
+        rows.push(row(
+            format!("(c) shooting fold Ω = {w:.6}: nearest sweep jump"),
+            w,
+            jumps.len() as f64,
+            d,
+            step,
+            "value_b = number of jumps; difference = distance from the fold to the nearest jump interval (0 inside)",
+        ));
+    }
+    // (d) stability vs the states the sweeps reach.
+    let sh_curve: Vec<(f64, f64, bool)> = sh
+        .points
+        .iter()
+        .map(|o| (o.omega, o.amplitude, o.stable))
+        .collect();
+    let hb_curve: Vec<(f64, f64, bool)> = hb
+        .points
+        .iter()
+        .map(|o| (o.omega, o.amplitude, o.stable))
+        .collect();
+    for (label, curve) in [("shooting", &sh_curve), ("HB", &hb_curve)] {
+        let peak = curve.iter().map(|c| c.1).fold(0.0f64, f64::max).max(1e-300);
+        for (dir, br) in [("up", &sw.up), ("down", &sw.down)] {
+            let pts: Vec<_> = br
+                .points
+                .iter()
+                .filter(|s| s.outcome == PointOutcome::Settled && s.period() == Some(1))
+                .collect();
+            let mut worst = 0.0f64;
+            let mut matched = 0usize;
+            let mut worst_at = f64::NAN;
+            for s in &pts {
+                let cands = curve_at(curve, s.omega);
+                let best = cands
+                    .iter()
+                    .filter(|c| c.1)
+                    .map(|c| (c.0 - s.amplitude).abs() / peak)
+                    .fold(f64::INFINITY, f64::min);
+                if best <= BRANCH_MATCH_TOLERANCE {
+                    matched += 1;
+                }
+                if best > worst {
+                    worst = best;
+                    worst_at = s.omega;
+                }
+            }
+            rows.push(row(
+                format!("(d) {dir}-sweep period-1 states on a stable {label} branch"),
+                matched as f64,
+                pts.len() as f64,
+                worst,
+                BRANCH_MATCH_TOLERANCE,
+                format!(
+                    "value_a = sweep points matched / value_b = settled period-1 points; difference = worst |A_sweep − A_branch| / peak amplitude over stable segments (at Ω = {worst_at:.4}); {} other points (not period 1 or not settled)",
+                    br.points.len() - pts.len()
+                ),
+            ));
+        }
+    }
+    Ok((hb, sh, sw))
+}
+
+/// Run all the checks for `params` (validated).
+pub fn run_checks(params: &Params, opts: &CheckOptions) -> Result<CheckReport, CheckError> {
+    params.validate("").map_err(|e| CheckError::Invalid {
+        field: "params",
+        value: String::new(),
+        allowed: e.to_string(),
+    })?;
+    if opts.growth_periods < 4 {
+        return Err(CheckError::Invalid {
+            field: "growth_periods",
+            value: opts.growth_periods.to_string(),
+            allowed: "≥ 4".into(),
+        });
+    }
+    if opts.sweep_points < 3 {
+        return Err(CheckError::Invalid {
+            field: "sweep_points",
+            value: opts.sweep_points.to_string(),
+            allowed: "≥ 3".into(),
+        });
+    }
+    let window = opts.window.unwrap_or(DEFAULT_WINDOW);
+    if !(window.0 > 0.0 && window.1 > window.0 && window.1.is_finite()) {
+        return Err(CheckError::Invalid {
+            field: "window",
+            value: format!("{window:?}"),
+            allowed: "0 < min < max".into(),
+        });
+    }
+    let mut omegas = if opts.floquet_omegas.is_empty() {
+        vec![params.omega, 1.0, 2.0]
+    } else {
+        opts.floquet_omegas.clone()
+    };
+    omegas.dedup();
+    if let Some(w) = omegas.iter().find(|w| !(w.is_finite() && **w > 0.0)) {
+        return Err(CheckError::Invalid {
+            field: "floquet_omegas",
+            value: w.to_string(),
+            allowed: "finite and > 0".into(),
+        });
+    }
+    let orbit_omega = opts.orbit_omega.unwrap_or(params.omega);
+    let mut rows = Vec::new();
+    check_growth(params, &omegas, opts.growth_periods, &mut rows)?;
+    check_orbits(params, orbit_omega, &mut rows)?;
+    let (hb, sh, sw) = check_folds_and_stability(params, window, opts.sweep_points, &mut rows)?;
+    let passed = rows.iter().filter(|r| r.pass).count();
+    let failed = rows.len() - passed;
+    Ok(CheckReport {
+        passed,
+        failed,
+        all_pass: failed == 0,
+        rows,
+        orbit_omega,
+        window,
+        options: opts.clone(),
+        hb: Some(hb),
+        shooting: Some(sh),
+        sweeps: Some(sw),
+    })
+}

@@ -1,0 +1,628 @@
+//! Steady states by long RK4 runs, and up/down frequency sweeps with the state carried over.
+//!
+//! **One point** ([`steady_state`]): from a given state, integrate whole excitation periods
+//! on the grid h = T/m (m from `steps_per_natural_period`, as in [`crate::simulate::default_steps_per_period`], unless fixed),
+//! collecting the Poincaré points P_j = y(jT).
+//! - *Transient*: discarded until the periodicity criterion of [`crate::poincare`] holds on
+//!   the last 2·`max_period` section points (the orbit scale from the same periods), checked
+//!   after every period from 2·`max_period` periods on; at most `transient_periods` periods
+//!   (then the point is flagged not settled). With `early_exit = false` exactly
+//!   `transient_periods` periods are discarded.
+//! - *Record*: `record_periods` further periods: max, min, mean, RMS about the mean of x over
+//!   every grid sample, the section points, the period (1, 2, …, or not periodic within the
+//!   recorded periods) and the contact state (no impact: x > b throughout; single-sided:
+//!   the teeth separate, x ≤ b somewhere or a located crossing of x = b, never x < −b;
+//!   double-sided: x < −b somewhere).
+//!
+//! **Sweeps** ([`sweep`]): the Ω grid is traversed upwards and downwards; each point starts
+//! from the end state of the previous one (the first from `initial`), so the sweep follows
+//! one attractor until it ceases to exist and then jumps (hysteresis). The two directions
+//! run in parallel (rayon), each sequential, so the output does not depend on the thread
+//! count.
+//!
+//! **Jumps**: a step Ω_i → Ω_{i+1} of a sweep is a jump when the amplitude (half
+//! peak-to-peak) changes by more than `jump_fraction` of the larger of the two amplitudes
+//! and by more than [`JUMP_NEIGHBOUR_FACTOR`] times the change of each neighbouring step.
+
+use crate::poincare::{Periodicity, PeriodicityOptions, detect_period};
+use crate::simulate::{
+    DEFAULT_STEPS_PER_NATURAL_PERIOD, MIN_STEPS_PER_EXCITATION_PERIOD, WorkCounts,
+};
+use serde::{Deserialize, Serialize};
+use std::collections::VecDeque;
+use strutt_hb::ContactState;
+use strutt_model::case::Axis;
+use strutt_model::{GearMesh, Params};
+use strutt_ode::{Rk4, StepStats};
+
+/// Default cap on transient periods per point.
+pub const DEFAULT_TRANSIENT_PERIODS: usize = 200;
+/// Default recorded periods per point.
+pub const DEFAULT_RECORD_PERIODS: usize = 64;
+/// Default relative amplitude change marking a jump.
+pub const DEFAULT_JUMP_FRACTION: f64 = 0.2;
+/// A jump must exceed the amplitude change of each neighbouring step by this factor.
+pub const JUMP_NEIGHBOUR_FACTOR: f64 = 3.0;
+/// |x| beyond this counts as divergence (unbounded growth in a parametric resonance).
+pub const DIVERGENCE_LIMIT: f64 = 1e100;
+
+/// Errors of the time-domain studies (invalid options; the message names the field).
+#[derive(Debug, thiserror::Error, Clone, PartialEq)]
+pub enum StudyError {
+    /// An option outside its range.
+    #[error("invalid `{field}` = {value}: must be {allowed}")]
+    Invalid {
+        /// Option name.
+        field: &'static str,
+        /// The value, as written.
+        value: String,
+        /// Allowed range.
+        allowed: String,
+    },
+}
+
+impl StudyError {
+    pub(crate) fn invalid(field: &'static str, value: impl ToString, allowed: &str) -> Self {
+        StudyError::Invalid {
+            field,
+            value: value.to_string(),
+            allowed: allowed.into(),
+        }
+    }
+}
+
+/// Options of one steady-state run.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PointOptions {
+    /// Largest number of transient periods discarded (default 200).
+    pub transient_periods: usize,
+    /// Stop the transient as soon as the periodicity criterion holds (default true).
+    pub early_exit: bool,
+    /// Periods recorded after the transient (default 64).
+    pub record_periods: usize,
+    /// RK4 steps per excitation period (default: from `steps_per_natural_period`).
+    pub steps_per_period: Option<usize>,
+    /// Without `steps_per_period`: m = ⌈T / T_nat · this⌉ (T_nat = 2π/sqrt(max k)), at least
+    /// 64 per excitation period, at each Ω (default 200).
+    pub steps_per_natural_period: f64,
+    /// Periodicity criterion (transient end and reported period).
+    pub periodicity: PeriodicityOptions,
+}
+
+impl Default for PointOptions {
+    fn default() -> Self {
+        PointOptions {
+            transient_periods: DEFAULT_TRANSIENT_PERIODS,
+            early_exit: true,
+            record_periods: DEFAULT_RECORD_PERIODS,
+            steps_per_period: None,
+            steps_per_natural_period: DEFAULT_STEPS_PER_NATURAL_PERIOD,
+            periodicity: PeriodicityOptions::default(),
+        }
+    }
+}
+
+impl PointOptions {
+    /// Validate the ranges.
+    pub fn validate(&self) -> Result<(), StudyError> {
+        if self.record_periods == 0 {
+            return Err(StudyError::invalid("record_periods", 0, "≥ 1"));
+        }
+        if self.steps_per_period == Some(0) {
+            return Err(StudyError::invalid("steps_per_period", 0, "≥ 1"));
+        }
+        if !(self.steps_per_natural_period.is_finite() && self.steps_per_natural_period >= 1.0) {
+            return Err(StudyError::invalid(
+                "steps_per_natural_period",
+                self.steps_per_natural_period,
+                "finite and ≥ 1",
+            ));
+        }
+        self.periodicity
+            .validate()
+            .map_err(|(f, v, a)| StudyError::invalid(f, v, a))
+    }
+
+    /// RK4 steps per excitation period at `params`.
+    pub fn steps_for(&self, params: &Params) -> usize {
+        self.steps_per_period.unwrap_or_else(|| {
+            let kmax = params.stiffness.bounds().1.max(1.0);
+            let t_nat = 2.0 * std::f64::consts::PI / kmax.sqrt();
+            ((params.period() / t_nat * self.steps_per_natural_period).ceil() as usize)
+                .max(MIN_STEPS_PER_EXCITATION_PERIOD)
+        })
+    }
+
+    /// The transient criterion in words (recorded in results).
+    pub fn transient_definition(&self) -> String {
+        if self.early_exit {
+            format!(
+                "transient discarded until the last {} Poincaré points repeat (period ≤ {}) to {:.1e} of the orbit's peak-to-peak, checked every period; at most {} periods",
+                2 * self.periodicity.max_period,
+                self.periodicity.max_period,
+                self.periodicity.tolerance,
+                self.transient_periods
+            )
+        } else {
+            format!(
+                "fixed transient of {} periods discarded",
+                self.transient_periods
+            )
+        }
+    }
+}
+
+/// How a steady-state run ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PointOutcome {
+    /// The transient criterion held (or the fixed transient was run).
+    Settled,
+    /// The criterion did not hold within `transient_periods` (chaos, quasi-periodicity or a
+    /// slow transient); the record is taken anyway.
+    NotSettled,
+    /// The state became non-finite or |x| > [`DIVERGENCE_LIMIT`] (unbounded growth).
+    Diverged,
+}
+
+/// The steady state reached at one Ω.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SteadyState {
+    /// Ω.
+    pub omega: f64,
+    /// How the run ended.
+    pub outcome: PointOutcome,
+    /// Transient periods discarded.
+    pub transient_periods: usize,
+    /// Periods recorded.
+    pub record_periods: usize,
+    /// max x over the record.
+    pub max: f64,
+    /// min x over the record.
+    pub min: f64,
+    /// Mean of x over the record.
+    pub mean: f64,
+    /// RMS of x about its mean over the record.
+    pub rms: f64,
+    /// Half peak-to-peak (max − min)/2.
+    pub amplitude: f64,
+    /// Peak-to-peak of x' over the record.
+    pub velocity_peak_to_peak: f64,
+    /// Period of the recorded motion.
+    pub periodicity: Periodicity,
+    /// Contact state over the record.
+    pub contact: ContactState,
+    /// Recorded Poincaré points y(jT), j = 0..=record_periods.
+    pub poincare: Vec<[f64; 2]>,
+    /// State at the end of the record (the next point's start).
+    pub end_state: [f64; 2],
+    /// RK4 steps per excitation period.
+    pub steps_per_period: usize,
+    /// RK4 work.
+    pub work: WorkCounts,
+}
+
+impl SteadyState {
+    /// The period, if periodic.
+    pub fn period(&self) -> Option<usize> {
+        self.periodicity.period()
+    }
+}
+
+fn add(a: &mut StepStats, b: StepStats) {
+    a.steps += b.steps;
+    a.rhs_evals += b.rhs_evals;
+    a.crossings += b.crossings;
+}
+
+fn diverged(y: &[f64; 2]) -> bool {
+    !(y[0].is_finite() && y[1].is_finite() && y[0].abs() < DIVERGENCE_LIMIT)
+}
+
+/// Extremes of x and x' over one period.
+#[derive(Clone, Copy)]
+struct Extent {
+    lo: [f64; 2],
+    hi: [f64; 2],
+}
+
+impl Extent {
+    const EMPTY: Extent = Extent {
+        lo: [f64::INFINITY; 2],
+        hi: [f64::NEG_INFINITY; 2],
+    };
+    #[inline]
+    fn push(&mut self, y: &[f64; 2]) {
+        for i in 0..2 {
+            self.lo[i] = self.lo[i].min(y[i]);
+            self.hi[i] = self.hi[i].max(y[i]);
+        }
+    }
+    fn merge(&mut self, o: &Extent) {
+        for i in 0..2 {
+            self.lo[i] = self.lo[i].min(o.lo[i]);
+            self.hi[i] = self.hi[i].max(o.hi[i]);
+        }
+    }
+    fn scale(&self) -> [f64; 2] {
+        [self.hi[0] - self.lo[0], self.hi[1] - self.lo[1]]
+    }
+}
+
+/// The steady state at `params.omega` from the state `y0` (parameters validated by the
+/// caller, options by [`PointOptions::validate`]).
+pub fn steady_state(params: &Params, y0: [f64; 2], opts: &PointOptions) -> SteadyState {
+    let m = opts.steps_for(params);
+    let h = params.period() / m as f64;
+    let rk = Rk4::new(h);
+    let sys = GearMesh::new(params.clone());
+    let b = params.backlash;
+    let mut y = y0;
+    let mut work = StepStats::default();
+    let window = 2 * opts.periodicity.max_period;
+    let mut tail: VecDeque<[f64; 2]> = VecDeque::with_capacity(window + 1);
+    let mut extents: VecDeque<Extent> = VecDeque::with_capacity(window + 1);
+    tail.push_back(y);
+    let mut outcome = if opts.early_exit {
+        PointOutcome::NotSettled
+    } else {
+        PointOutcome::Settled
+    };
+    let mut transient = 0;
+    let mut points_buf: Vec<[f64; 2]> = Vec::with_capacity(window + 1);
+    // Transient.
+    while transient < opts.transient_periods {
+        let mut ext = Extent::EMPTY;
+        let st = rk.integrate(&sys, 0.0, &mut y, m, |_, _, yk| ext.push(yk));
+        add(&mut work, st);
+        transient += 1;
+        if diverged(&y) {
+            outcome = PointOutcome::Diverged;
+            break;
+        }
+        if !opts.early_exit {
+            continue;
+        }
+        tail.push_back(y);
+        extents.push_back(ext);
+        if tail.len() > window + 1 {
+            tail.pop_front();
+            extents.pop_front();
+        }
+        if transient >= window {
+            let mut all = Extent::EMPTY;
+            extents.iter().for_each(|e| all.merge(e));
+            points_buf.clear();
+            points_buf.extend(tail.iter());
+            if let Periodicity::Periodic { .. } =
+                detect_period(&points_buf, all.scale(), &opts.periodicity)
+            {
+                outcome = PointOutcome::Settled;
+                break;
+            }
+        }
+    }
+    // Record.
+    let mut poincare = Vec::with_capacity(opts.record_periods + 1);
+    poincare.push(y);
+    let mut ext = Extent::EMPTY;
+    ext.push(&y);
+    let (mut sum, mut sum2, mut count) = (0.0f64, 0.0f64, 0usize);
+    let mut record_crossings = 0;
+    let mut recorded = 0;
+    if outcome != PointOutcome::Diverged {
+        let x_ref = y[0];
+        for _ in 0..opts.record_periods {
+            let st = rk.integrate(&sys, 0.0, &mut y, m, |k, _, yk| {
+                if k > 0 {
+                    ext.push(yk);
+                    let d = yk[0] - x_ref;
+                    sum += d;
+                    sum2 += d * d;
+                    count += 1;
+                }
+            });
+            record_crossings += st.crossings;
+            add(&mut work, st);
+            recorded += 1;
+            poincare.push(y);
+            if diverged(&y) {
+                outcome = PointOutcome::Diverged;
+                break;
+            }
+        }
+        // Shifted sums (about the first sample) keep the variance free of cancellation.
+        let n = count.max(1) as f64;
+        let mean_d = sum / n;
+        let var = (sum2 / n - mean_d * mean_d).max(0.0);
+        let contact = contact_state(b, ext.lo[0], record_crossings);
+        let periodicity = if outcome == PointOutcome::Diverged {
+            Periodicity::NotPeriodic {
+                residual: f64::INFINITY,
+            }
+        } else {
+            detect_period(&poincare, ext.scale(), &opts.periodicity)
+        };
+        return SteadyState {
+            omega: params.omega,
+            outcome,
+            transient_periods: transient,
+            record_periods: recorded,
+            max: ext.hi[0],
+            min: ext.lo[0],
+            mean: x_ref + mean_d,
+            rms: var.sqrt(),
+            amplitude: 0.5 * (ext.hi[0] - ext.lo[0]),
+            velocity_peak_to_peak: ext.hi[1] - ext.lo[1],
+            periodicity,
+            contact,
+            poincare,
+            end_state: y,
+            steps_per_period: m,
+            work: work.into(),
+        };
+    }
+    SteadyState {
+        omega: params.omega,
+        outcome,
+        transient_periods: transient,
+        record_periods: 0,
+        max: f64::NAN,
+        min: f64::NAN,
+        mean: f64::NAN,
+        rms: f64::NAN,
+        amplitude: f64::NAN,
+        velocity_peak_to_peak: f64::NAN,
+        periodicity: Periodicity::NotPeriodic {
+            residual: f64::INFINITY,
+        },
+        contact: ContactState::NoImpact,
+        poincare: vec![],
+        end_state: y,
+        steps_per_period: m,
+        work: work.into(),
+    }
+}
+
+/// The static equilibrium under the mean force with the mean stiffness (k = 1):
+/// x = F̄ + b sign F̄, x' = 0 (the loaded drive at rest; b = 0 gives x = F̄).
+pub fn static_state(params: &Params) -> [f64; 2] {
+    let f = params.fbar;
+    let b = if f > 0.0 {
+        params.backlash
+    } else if f < 0.0 {
+        -params.backlash
+    } else {
+        0.0
+    };
+    [f + b, 0.0]
+}
+
+/// Contact state from the smallest x of a record and the kink crossings located in it.
+pub fn contact_state(backlash: f64, min_x: f64, crossings: u64) -> ContactState {
+    if backlash == 0.0 {
+        ContactState::NoImpact
+    } else if min_x < -backlash {
+        ContactState::DoubleSided
+    } else if min_x <= backlash || crossings > 0 {
+        ContactState::SingleSided
+    } else {
+        ContactState::NoImpact
+    }
+}
+
+/// Sweep direction.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Direction {
+    /// Increasing Ω.
+    Up,
+    /// Decreasing Ω.
+    Down,
+}
+
+/// A jump between two consecutive sweep points.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Jump {
+    /// Ω before the jump (in sweep order).
+    pub omega_from: f64,
+    /// Ω after the jump.
+    pub omega_to: f64,
+    /// Amplitude before.
+    pub amplitude_from: f64,
+    /// Amplitude after.
+    pub amplitude_to: f64,
+}
+
+impl Jump {
+    /// The Ω interval [lo, hi] of the jump.
+    pub fn interval(&self) -> (f64, f64) {
+        (
+            self.omega_from.min(self.omega_to),
+            self.omega_from.max(self.omega_to),
+        )
+    }
+}
+
+/// One sweep.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SweepBranch {
+    /// Direction.
+    pub direction: Direction,
+    /// Points in sweep order.
+    pub points: Vec<SteadyState>,
+    /// Jumps detected.
+    pub jumps: Vec<Jump>,
+}
+
+/// Options of an up/down sweep.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SweepOptions {
+    /// The Ω grid (inclusive, ascending).
+    pub omega: Axis,
+    /// Per-point options.
+    pub point: PointOptions,
+    /// State at the first point of each sweep (default: the static equilibrium under the
+    /// mean force, [`static_state`]).
+    pub initial: [f64; 2],
+    /// Relative amplitude change marking a jump (default 0.2).
+    pub jump_fraction: f64,
+}
+
+impl SweepOptions {
+    /// Defaults over `omega` for `params`.
+    pub fn new(params: &Params, omega: Axis) -> Self {
+        SweepOptions {
+            omega,
+            point: PointOptions::default(),
+            initial: static_state(params),
+            jump_fraction: DEFAULT_JUMP_FRACTION,
+        }
+    }
+
+    /// Validate.
+    pub fn validate(&self) -> Result<(), StudyError> {
+        validate_axis(&self.omega)?;
+        self.point.validate()?;
+        if !(self.jump_fraction > 0.0 && self.jump_fraction < 1.0) {
+            return Err(StudyError::invalid(
+                "jump_fraction",
+                self.jump_fraction,
+                "in (0, 1)",
+            ));
+        }
+        if !(self.initial[0].is_finite() && self.initial[1].is_finite()) {
+            return Err(StudyError::invalid(
+                "initial",
+                format!("{:?}", self.initial),
+                "finite",
+            ));
+        }
+        Ok(())
+    }
+}
+
+pub(crate) fn validate_axis(a: &Axis) -> Result<(), StudyError> {
+    a.validate("omega").map_err(|e| {
+        StudyError::invalid(
+            "omega",
+            format!("{}:{}:{}", a.min, a.max, a.n),
+            &e.to_string(),
+        )
+    })?;
+    if a.min <= 0.0 {
+        return Err(StudyError::invalid("omega.min", a.min, "> 0"));
+    }
+    Ok(())
+}
+
+/// The result of an up/down sweep.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SweepResult {
+    /// Options used.
+    pub options: SweepOptions,
+    /// The transient criterion in words.
+    pub transient_criterion: String,
+    /// The periodicity criterion in words.
+    pub periodicity_criterion: String,
+    /// Upward sweep.
+    pub up: SweepBranch,
+    /// Downward sweep (points in decreasing Ω).
+    pub down: SweepBranch,
+    /// Total RK4 work.
+    pub work: WorkCounts,
+}
+
+/// Sweep the Ω values `omegas` in the given order, each point from the previous end state.
+/// A diverged point restarts the next one from `initial`.
+pub fn sweep_once(
+    params: &Params,
+    omegas: &[f64],
+    initial: [f64; 2],
+    opts: &PointOptions,
+) -> Vec<SteadyState> {
+    let mut y = initial;
+    let mut out = Vec::with_capacity(omegas.len());
+    for &w in omegas {
+        let s = steady_state(&params.with_omega(w), y, opts);
+        y = if s.outcome == PointOutcome::Diverged {
+            initial
+        } else {
+            s.end_state
+        };
+        out.push(s);
+    }
+    out
+}
+
+/// Jumps of a sweep (see the module docs).
+pub fn detect_jumps(points: &[SteadyState], jump_fraction: f64) -> Vec<Jump> {
+    let a: Vec<f64> = points.iter().map(|p| p.amplitude).collect();
+    let d: Vec<f64> = a.windows(2).map(|w| (w[1] - w[0]).abs()).collect();
+    let mut out = Vec::new();
+    for i in 0..d.len() {
+        let big = a[i].max(a[i + 1]);
+        if !(d[i].is_finite() && d[i] > jump_fraction * big) {
+            continue;
+        }
+        let left = if i > 0 { d[i - 1] } else { 0.0 };
+        let right = d.get(i + 1).copied().unwrap_or(0.0);
+        if d[i] > JUMP_NEIGHBOUR_FACTOR * left.max(right) {
+            out.push(Jump {
+                omega_from: points[i].omega,
+                omega_to: points[i + 1].omega,
+                amplitude_from: a[i],
+                amplitude_to: a[i + 1],
+            });
+        }
+    }
+    out
+}
+
+fn total_work<'a>(pts: impl Iterator<Item = &'a SteadyState>) -> WorkCounts {
+    let mut w = WorkCounts {
+        steps: 0,
+        rhs_evals: 0,
+        crossings: 0,
+    };
+    for p in pts {
+        w.steps += p.work.steps;
+        w.rhs_evals += p.work.rhs_evals;
+        w.crossings += p.work.crossings;
+    }
+    w
+}
+
+/// Up and down sweeps over `opts.omega` (the two directions in parallel).
+pub fn sweep(params: &Params, opts: &SweepOptions) -> Result<SweepResult, StudyError> {
+    params
+        .validate("")
+        .map_err(|e| StudyError::invalid("params", "", &e.to_string()))?;
+    opts.validate()?;
+    let up_w = opts.omega.values();
+    let mut down_w = up_w.clone();
+    down_w.reverse();
+    let (up, down) = rayon::join(
+        || sweep_once(params, &up_w, opts.initial, &opts.point),
+        || sweep_once(params, &down_w, opts.initial, &opts.point),
+    );
+    let work = total_work(up.iter().chain(down.iter()));
+    Ok(SweepResult {
+        options: *opts,
+        transient_criterion: opts.point.transient_definition(),
+        periodicity_criterion: opts.point.periodicity.definition(),
+        up: SweepBranch {
+            direction: Direction::Up,
+            jumps: detect_jumps(&up, opts.jump_fraction),
+            points: up,
+        },
+        down: SweepBranch {
+            direction: Direction::Down,
+            jumps: detect_jumps(&down, opts.jump_fraction),
+            points: down,
+        },
+        work,
+    })
+}
