@@ -8,10 +8,10 @@
 //! rows, except that its first and last row may be split at a column. The blocks are cut at
 //! equal *cost*, not equal size: the Floquet kernel integrates over one period T = 2π/Ω with
 //! a step count chosen from the natural and the excitation periods, so the cost of a point
-//! grows like 1/Ω ([`CostModel`]). Cutting at a column as well as between rows is what keeps
+//! grows with 1/Ω ([`CostModel`]: a constant plus T^{3/4}, calibrated on the kernel). Cutting at a column as well as between rows is what keeps
 //! the shards within a few percent of each other: on the issue-3 grid (Ω ∈ [0.2, 4],
-//! 200 rows) one row at Ω = 0.2 costs 8 × the mean row, half of what each of 16 shards
-//! should cost, so whole-row cuts alone cannot be balanced (see `benches/shard_balance.rs`).
+//! 200 rows) one row at Ω = 0.2 costs about 3 × the mean row, a fifth of what each of 16
+//! shards should cost, so whole-row cuts alone cannot be balanced (see `benches/shard_balance.rs`).
 //!
 //! The cut is a pure function of the Ω values, n_y, N and the cost model, computed in a fixed
 //! order of IEEE operations, so every array task computes the same cut independently.
@@ -58,23 +58,25 @@ pub const BYTES_PER_POINT: usize = 4 * 8 + 1;
 /// Largest header accepted when reading (a corrupt length must not allocate gigabytes).
 const MAX_HEADER_BYTES: u64 = 64 << 20;
 
-/// Cost model of one grid point, in units of non-dimensional time integrated:
-/// c(Ω) = `overhead` + T(Ω), T = 2π/Ω.
+/// Cost model of one grid point: c(Ω) = `overhead` + T^{3/4}, T = 2π/Ω.
 ///
 /// The Floquet kernel's step count is n = ⌈ω_eff · L / ρ⌉ over the integrated span L (half
-/// or whole period), i.e. proportional to T at fixed κ and ζ; the constant is the per-point
-/// work that does not scale with T (setup, the damping-shift exponential, the closed-form
-/// multipliers, the Liouville residual), expressed as the equivalent length of time.
+/// a period with the symmetry), so it grows like T; but its variable-order Taylor steps
+/// get cheaper per unit length as they get shorter, and a per-point constant (setup, the
+/// damping-shift exponential, the closed-form multipliers, the Liouville residual) does not
+/// scale with T at all. Timing `strutt_floquet::trace_det` per Ω row over Ω ∈ [0.2, 4]
+/// (κ ∈ [0, 1], ζ = 0.05, tolerance 1e-10) and fitting t = a + b · T^p gives p ≈ 0.75–0.8,
+/// a / b ≈ 2.5 at p = 3/4 (`benches/shard_balance.rs` reports the fit). The exponent 3/4 is
+/// evaluated as √T · ⁴√T: square roots are correctly rounded in IEEE 754, so every array
+/// task on any machine computes the same cut (a `powf` from the system libm might not).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct CostModel {
-    /// Per-point cost independent of the period, in units of τ.
+    /// Per-point cost independent of the period, in units of T^{3/4}.
     pub overhead: f64,
 }
 
-/// Calibrated [`CostModel::overhead`]: timing `strutt_floquet::trace_det` over Ω ∈ [0.2, 4]
-/// (κ ∈ [0, 1], ζ = 0.05, tolerance 1e-10) and fitting t(Ω) = a + b · T gives a / b ≈ 1.5
-/// (see `benches/shard_balance.rs`, which reports the fit).
-pub const DEFAULT_COST_OVERHEAD: f64 = 1.5;
+/// Calibrated [`CostModel::overhead`] (see [`CostModel`]).
+pub const DEFAULT_COST_OVERHEAD: f64 = 2.5;
 
 impl Default for CostModel {
     fn default() -> Self {
@@ -88,7 +90,9 @@ impl CostModel {
     /// Cost of one point at Ω.
     #[inline]
     pub fn point_cost(&self, omega: f64) -> f64 {
-        self.overhead + 2.0 * std::f64::consts::PI / omega
+        let t = 2.0 * std::f64::consts::PI / omega;
+        let r = t.sqrt();
+        self.overhead + r * r.sqrt()
     }
 }
 
