@@ -3,15 +3,20 @@ CARGO ?= cargo
 STRUTT := target/release/strutt
 CASE ?= reports/cases/baseline.toml
 
-.PHONY: run test lint bench doc build clean
+.PHONY: run test lint bench doc build clean setup-chromium
 
 ## build the CLI (release profile: the numerics are heavy)
 build:
 	$(CARGO) build --release -p strutt-cli --bin strutt
 
-## the main job: simulate the article baseline and write its results
+## the main job: the article baseline's design report; prints the path of its index.html
 run: build
-	$(STRUTT) simulate $(CASE)
+	$(STRUTT) report $(CASE)
+
+## headless Chromium (Debian package) for the HTML report test; the test skips without it
+setup-chromium:
+	@if command -v chromium >/dev/null 2>&1; then echo "chromium present: $$(command -v chromium)"; \
+	else apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends chromium; fi
 
 ## the whole workspace's tests, release profile
 test:

@@ -104,7 +104,11 @@ impl Doc {
                     let _ = writeln!(
                         s,
                         "| {} |",
-                        t.header.iter().map(|c| esc(c)).collect::<Vec<_>>().join(" | ")
+                        t.header
+                            .iter()
+                            .map(|c| esc(c))
+                            .collect::<Vec<_>>()
+                            .join(" | ")
                     );
                     let _ = writeln!(s, "|{}", "---|".repeat(t.header.len()));
                     for r in &t.rows {
@@ -254,7 +258,11 @@ mod tests {
         d.table(&["q", "v"], vec![vec!["ζ".into(), "0.05".into()]]);
         d.figure("map", "Stability map");
         let md = d.markdown();
-        assert!(md.contains("## Drive") && md.contains("figures/map.svg") && md.contains("| ζ | 0.05 |"));
+        assert!(
+            md.contains("## Drive")
+                && md.contains("figures/map.svg")
+                && md.contains("| ζ | 0.05 |")
+        );
         let html = d.html();
         assert!(html.contains("a &amp; b") && html.contains("src=\"figures/map.svg\""));
         assert!(html.contains("figure-status"));

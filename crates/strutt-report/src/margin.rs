@@ -323,7 +323,11 @@ fn curves(t: &Tongues) -> Vec<TongueCurve> {
         .map(|c| {
             let edge = |e: Edge| -> Vec<(f64, f64)> {
                 let mut v = vec![(c.omega, c.y)];
-                if let Some(b) = t.boundaries.iter().find(|b| b.order == c.order && b.edge == e) {
+                if let Some(b) = t
+                    .boundaries
+                    .iter()
+                    .find(|b| b.order == c.order && b.edge == e)
+                {
                     v.extend(b.points.iter().map(|q| (q[0], q[1])));
                 }
                 v
@@ -339,7 +343,12 @@ fn curves(t: &Tongues) -> Vec<TongueCurve> {
 }
 
 /// Lowest κ of tongue `c` at Ω (None when its traced boundary does not reach Ω).
-fn boundary_kappa(c: &TongueCurve, p: &mut Params, omega: f64, opts: &FloquetOptions) -> Option<f64> {
+fn boundary_kappa(
+    c: &TongueCurve,
+    p: &mut Params,
+    omega: f64,
+    opts: &FloquetOptions,
+) -> Option<f64> {
     if omega == c.tip.0 {
         return Some(c.tip.1);
     }
@@ -396,7 +405,12 @@ pub fn margin_check(case: &Case) -> Result<MarginReport, ReportError> {
             if n == 1 {
                 w0
             } else {
-                Axis { min: w0, max: w1, n }.value(i)
+                Axis {
+                    min: w0,
+                    max: w1,
+                    n,
+                }
+                .value(i)
             }
         })
         .collect();
@@ -460,8 +474,11 @@ pub fn margin_check(case: &Case) -> Result<MarginReport, ReportError> {
         .map_err(|e| ReportError::Input(format!("margin search: {e}")))?;
     let full = strutt_map::tongue::trace_orders(&spec, &orders);
     let tongue_curves = curves(&full);
-    let critical: Vec<(u32, f64, f64)> =
-        full.critical.iter().map(|c| (c.order, c.y, c.omega)).collect();
+    let critical: Vec<(u32, f64, f64)> = full
+        .critical
+        .iter()
+        .map(|c| (c.order, c.y, c.omega))
+        .collect();
     let open_orders: Vec<u32> = full
         .critical
         .iter()
@@ -469,7 +486,8 @@ pub fn margin_check(case: &Case) -> Result<MarginReport, ReportError> {
         .map(|c| c.order)
         .collect();
     let open_tongues = open_tongues(&base, kappa, x_axis, max_order, &open_orders, [w0, w1])?;
-    let unstable_inside = open_tongues.iter().any(|t| t.overlaps_range) || worst_margin.margin <= 0.0;
+    let unstable_inside =
+        open_tongues.iter().any(|t| t.overlaps_range) || worst_margin.margin <= 0.0;
     let side = |edge: f64, end: f64, t: &OpenTongue| SideDistance {
         edge_omega: edge,
         edge_rpm: rpm(edge),
@@ -500,7 +518,18 @@ pub fn margin_check(case: &Case) -> Result<MarginReport, ReportError> {
     // 3. κ headroom at KAPPA_SAMPLES speeds and at every tip inside the range.
     let nk = if w1 > w0 { KAPPA_SAMPLES } else { 1 };
     let mut hw: Vec<f64> = (0..nk)
-        .map(|i| if nk == 1 { w0 } else { Axis { min: w0, max: w1, n: nk }.value(i) })
+        .map(|i| {
+            if nk == 1 {
+                w0
+            } else {
+                Axis {
+                    min: w0,
+                    max: w1,
+                    n: nk,
+                }
+                .value(i)
+            }
+        })
         .collect();
     hw.extend(
         tongue_curves
@@ -616,7 +645,15 @@ pub fn search_window(range: [f64; 2]) -> (Axis, u32, Vec<u32>) {
     let max_order = ((2.0 / lo).floor() as u32).clamp(1, MAX_SEARCH_ORDER);
     let hi = SEARCH_OMEGA_MAX.max(1.5 * range[1]);
     let orders = strutt_map::tongue::orders_in(lo, hi, max_order);
-    (Axis { min: lo, max: hi, n: 2 }, max_order, orders)
+    (
+        Axis {
+            min: lo,
+            max: hi,
+            n: 2,
+        },
+        max_order,
+        orders,
+    )
 }
 
 /// The tongues among `orders` that are open at `kappa` (at the ζ and stiffness phase of
@@ -631,7 +668,7 @@ pub fn open_tongues(
     range: [f64; 2],
 ) -> Result<Vec<OpenTongue>, ReportError> {
     let mut out = Vec::new();
-    if !(kappa > 0.0) || orders.is_empty() {
+    if kappa.is_nan() || kappa <= 0.0 || orders.is_empty() {
         return Ok(out);
     }
     let mut at = MapSpec::omega_kappa(

@@ -100,7 +100,11 @@ fn table(case: &strutt_model::Case, m: &MarginReport) -> String {
             t.omega[0],
             t.omega[1],
             t.critical_kappa,
-            if t.overlaps_range { "  ← overlaps the range" } else { "" }
+            if t.overlaps_range {
+                "  ← overlaps the range"
+            } else {
+                ""
+            }
         );
     }
     for (name, side) in [("below", &m.below), ("above", &m.above)] {
@@ -122,7 +126,11 @@ fn table(case: &strutt_model::Case, m: &MarginReport) -> String {
             }
         }
     }
-    let _ = writeln!(s, "κ headroom (boundary κ at each operating speed minus κ = {}):", m.kappa);
+    let _ = writeln!(
+        s,
+        "κ headroom (boundary κ at each operating speed minus κ = {}):",
+        m.kappa
+    );
     let step = (m.headroom.len() / 10).max(1);
     for (i, h) in m.headroom.iter().enumerate() {
         if i % step != 0 && i + 1 != m.headroom.len() {
@@ -157,7 +165,8 @@ fn table(case: &strutt_model::Case, m: &MarginReport) -> String {
             "  {:<4} {:<62} {:>14}  (required ≥ {})",
             if c.pass { "ok" } else { "FAIL" },
             c.name,
-            c.value.map_or_else(|| "∞ (none)".into(), |v| format!("{v:.6}")),
+            c.value
+                .map_or_else(|| "∞ (none)".into(), |v| format!("{v:.6}")),
             c.threshold
         );
     }

@@ -77,7 +77,10 @@ pub fn run(args: Args) -> Result<u8, CliError> {
         if r.missing.is_empty() {
             String::new()
         } else {
-            format!(", {} item(s) not included (see the report)", r.missing.len())
+            format!(
+                ", {} item(s) not included (see the report)",
+                r.missing.len()
+            )
         }
     );
     println!("{}", index.display());

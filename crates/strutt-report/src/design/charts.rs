@@ -7,10 +7,11 @@ use crate::figures::simulate::simulation_charts;
 use crate::margin::OperatingRange;
 use strutt_hb::Frc;
 use strutt_map::StabilityMap;
-use strutt_map::chart::{OperatingPoint, heat_map, ince_strutt_pair};
+use strutt_map::chart::{OMEGA_LABEL, OperatingPoint, heat_map, ince_strutt_pair};
 use strutt_model::Case;
 use strutt_plot::{
-    Chart, LegendPosition, LineChart, LineStyle, Marker, MarkerShape, Panels, Series, VLine, XBand,
+    Chart, LegendPosition, LineChart, LineStyle, Marker, MarkerShape, Panels, Scatter,
+    ScatterGroup, Series, VLine, XBand,
 };
 use strutt_sim::Simulation;
 
@@ -76,7 +77,11 @@ pub fn maps(
 
 /// The time-response charts of the operating point, and the start-up transients of the
 /// damping study overlaid.
-pub fn time_charts(case: &Case, sim: &Simulation, zeta_sims: &[Simulation]) -> Vec<(String, Chart)> {
+pub fn time_charts(
+    case: &Case,
+    sim: &Simulation,
+    zeta_sims: &[Simulation],
+) -> Vec<(String, Chart)> {
     let mut out: Vec<(String, Chart)> = simulation_charts(sim, &case.name)
         .into_iter()
         .filter(|(stem, _)| *stem != "v_time")
@@ -106,7 +111,10 @@ pub fn time_charts(case: &Case, sim: &Simulation, zeta_sims: &[Simulation]) -> V
     out.push((
         "startup_zeta".into(),
         Chart::Line(LineChart {
-            title: format!("{}: start-up transient for each damping ratio (Ω = {})", case.name, case.params.omega),
+            title: format!(
+                "{}: start-up transient for each damping ratio (Ω = {})",
+                case.name, case.params.omega
+            ),
             x_label: "τ = ω_n t (non-dimensional time)".into(),
             y_label: "x = u / l_c (non-dimensional)".into(),
             series,
@@ -167,15 +175,18 @@ pub fn steady_charts(case: &Case, r: &Results) -> Vec<(String, Chart)> {
     }
     let x_label = match r.drive.range.rpm {
         Some([a, b]) => format!(
-            "Ω = ω_e/ω_n  (pinion {a:.0} rpm at Ω = {:.4}, {b:.0} rpm at Ω = {:.4})",
+            "Ω = ωₑ/ωₙ  (pinion {a:.0} rpm at Ω = {:.4}, {b:.0} rpm at Ω = {:.4})",
             r.drive.range.omega[0], r.drive.range.omega[1]
         ),
-        None => "Ω = ω_e/ω_n".into(),
+        None => OMEGA_LABEL.into(),
     };
     vec![(
         "frc_range".into(),
         Chart::Line(LineChart {
-            title: format!("{}: steady-state amplitude over the operating range (harmonic balance)", case.name),
+            title: format!(
+                "{}: steady-state amplitude over the operating range (harmonic balance)",
+                case.name
+            ),
             x_label,
             y_label: "amplitude (half peak-to-peak of x)".into(),
             series: curve_series("zero backlash", &s.range_curve, 0),
@@ -185,15 +196,24 @@ pub fn steady_charts(case: &Case, r: &Results) -> Vec<(String, Chart)> {
     )]
 }
 
-fn study_curves_chart(case: &Case, r: &Results, curves: &[StudyCurve], sym: &str, fixed: String) -> Chart {
+fn study_curves_chart(
+    case: &Case,
+    r: &Results,
+    curves: &[StudyCurve],
+    sym: &str,
+    fixed: String,
+) -> Chart {
     let series = curves
         .iter()
         .enumerate()
         .flat_map(|(i, c)| curve_series(&format!("{sym} = {}", c.value), &c.points, i))
         .collect();
     Chart::Line(LineChart {
-        title: format!("{}: steady-state amplitude against Ω for each {sym} ({fixed})", case.name),
-        x_label: "Ω = ω_e/ω_n (mesh / natural frequency)".into(),
+        title: format!(
+            "{}: steady-state amplitude against Ω for each {sym} ({fixed})",
+            case.name
+        ),
+        x_label: OMEGA_LABEL.into(),
         y_label: "amplitude (half peak-to-peak of x), log scale".into(),
         log_y: true,
         series,
@@ -201,7 +221,7 @@ fn study_curves_chart(case: &Case, r: &Results, curves: &[StudyCurve], sym: &str
             x: r.params.omega,
             label: Some(format!("operating Ω = {}", r.params.omega)),
         }],
-        legend: LegendPosition::UpperLeft,
+        legend: LegendPosition::UpperRight,
         ..Default::default()
     })
 }
@@ -258,12 +278,33 @@ pub fn study_charts(case: &Case, r: &Results) -> Vec<(String, Chart)> {
             .collect();
         let amp: Vec<(f64, f64)> = rows.iter().map(|x| (x.value, x.steady_amplitude)).collect();
         let marg: Vec<(f64, f64)> = rows.iter().map(|x| (x.value, x.margin)).collect();
+        let settle_label = format!(
+            "settling time τ_s ({} % band)",
+            100.0 * r.time_response.settle_fraction
+        );
+        // Amplitude axis from 0, so that a negligible change looks negligible.
+        let top = amp.iter().map(|a| a.1).fold(0.0f64, f64::max);
+        let mut amp_chart = bars(
+            "steady-state amplitude",
+            label,
+            "half peak-to-peak of x",
+            amp,
+            1,
+        );
+        if let Chart::Line(l) = &mut amp_chart
+            && top > 0.0
+        {
+            l.y_range = Some((0.0, 1.15 * top));
+        }
         let panels = Panels {
-            title: format!("{}: parametric study over {sym} at Ω = {} (RK4 and Floquet)", case.name, r.params.omega),
+            title: format!(
+                "{}: parametric study over {sym} at Ω = {} (RK4 and Floquet)",
+                case.name, r.params.omega
+            ),
             columns: 3,
             charts: vec![
-                with_points(bars("settling time", label, "settling time τ_s (2 % band)", settle, 0)),
-                with_points(bars("steady-state amplitude", label, "half peak-to-peak of x", amp, 1)),
+                with_points(bars("settling time", label, &settle_label, settle, 0)),
+                with_points(amp_chart),
                 with_points(bars("stability margin", label, "1 − ρ", marg, 2)),
             ],
         };
@@ -272,13 +313,25 @@ pub fn study_charts(case: &Case, r: &Results) -> Vec<(String, Chart)> {
     if !st.zeta_curves.is_empty() {
         out.push((
             "frc_wide_zeta".into(),
-            study_curves_chart(case, r, &st.zeta_curves, "ζ", format!("κ₁ = {}", r.drive.kappa1)),
+            study_curves_chart(
+                case,
+                r,
+                &st.zeta_curves,
+                "ζ",
+                format!("κ₁ = {}", r.drive.kappa1),
+            ),
         ));
     }
     if !st.kappa_curves.is_empty() {
         out.push((
             "frc_wide_kappa".into(),
-            study_curves_chart(case, r, &st.kappa_curves, "κ", format!("ζ = {}", r.params.zeta)),
+            study_curves_chart(
+                case,
+                r,
+                &st.kappa_curves,
+                "κ",
+                format!("ζ = {}", r.params.zeta),
+            ),
         ));
     }
     out
@@ -305,7 +358,11 @@ pub fn backlash_charts(case: &Case, r: &Results, frc: &Frc) -> Vec<(String, Char
         style: LineStyle::Solid,
         color: Some(0),
     }];
-    series.extend(curve_series(&format!("backlash b̄ = {}", c.backlash), &pts, 1));
+    series.extend(curve_series(
+        &format!("backlash b/l_c = {}", c.backlash),
+        &pts,
+        1,
+    ));
     let mut markers: Vec<Marker> = c
         .folds
         .iter()
@@ -337,8 +394,11 @@ pub fn backlash_charts(case: &Case, r: &Results, frc: &Frc) -> Vec<(String, Char
     vec![(
         "backlash_frc".into(),
         Chart::Line(LineChart {
-            title: format!("{}: zero backlash vs conventional pair with backlash b̄ = {}", case.name, c.backlash),
-            x_label: "Ω = ω_e/ω_n (mesh / natural frequency)".into(),
+            title: format!(
+                "{}: zero backlash vs conventional pair with backlash b/l_c = {}",
+                case.name, c.backlash
+            ),
+            x_label: OMEGA_LABEL.into(),
             y_label: "amplitude (half peak-to-peak of x)".into(),
             series,
             markers,
@@ -347,4 +407,39 @@ pub fn backlash_charts(case: &Case, r: &Results, frc: &Frc) -> Vec<(String, Char
             ..Default::default()
         }),
     )]
+}
+
+/// The bifurcation diagram of the backlash pair: Poincaré samples x(jT) against Ω for the
+/// upward and the downward RK4 sweep (from `strutt_sim::bifurcation`).
+pub fn bifurcation_chart(
+    case: &Case,
+    r: &Results,
+    b: &strutt_sim::bifurcation::Bifurcation,
+) -> Chart {
+    let group = |name: &str, cols: &[strutt_sim::bifurcation::BifurcationColumn], color: usize| {
+        ScatterGroup {
+            name: name.into(),
+            points: cols
+                .iter()
+                .flat_map(|c| c.x.iter().map(move |&x| (c.value, x)))
+                .collect(),
+            color: Some(color),
+        }
+    };
+    let bl = r.backlash.comparison.as_ref().map_or(0.0, |c| c.backlash);
+    Chart::Scatter(Scatter {
+        title: format!(
+            "{}: bifurcation diagram with backlash b/l_c = {} (RK4 sweeps)",
+            case.name, bl
+        ),
+        x_label: OMEGA_LABEL.into(),
+        y_label: "Poincaré samples x(jT) (non-dimensional)".into(),
+        groups: vec![
+            group("sweep up", &b.up.columns, 0),
+            group("sweep down", &b.down.columns, 1),
+        ],
+        point_size: 4,
+        legend: LegendPosition::UpperRight,
+        ..Default::default()
+    })
 }

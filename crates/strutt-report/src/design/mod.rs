@@ -39,7 +39,12 @@ pub const RANGE_POINTS: usize = 101;
 /// Settling bands reported besides the case's (fractions of the steady peak-to-peak).
 pub const SETTLING_BANDS: [f64; 3] = [0.01, 0.02, 0.05];
 /// Default Ω window of the backlash comparison (around the primary STE resonance Ω = 1).
-pub const BACKLASH_WINDOW: [f64; 2] = [0.5, 1.6];
+pub const BACKLASH_WINDOW: [f64; 2] = [0.3, 1.6];
+
+/// Ω points of the backlash bifurcation diagram.
+pub const BIFURCATION_POINTS: usize = 66;
+/// Periods recorded per point of the bifurcation diagram.
+pub const BIFURCATION_RECORD_PERIODS: usize = 32;
 
 /// A computed report: the results, the figures (file stem, chart) and the document.
 #[derive(Debug, Clone)]
@@ -55,8 +60,12 @@ pub struct Report {
 fn options_of(case: &Case) -> ReportOptions {
     let r = case.file.report.clone().unwrap_or_default();
     ReportOptions {
-        zeta_values: r.zeta_values.unwrap_or_else(|| DEFAULT_ZETA_VALUES.to_vec()),
-        kappa_values: r.kappa_values.unwrap_or_else(|| DEFAULT_KAPPA_VALUES.to_vec()),
+        zeta_values: r
+            .zeta_values
+            .unwrap_or_else(|| DEFAULT_ZETA_VALUES.to_vec()),
+        kappa_values: r
+            .kappa_values
+            .unwrap_or_else(|| DEFAULT_KAPPA_VALUES.to_vec()),
         backlash: r.backlash,
         map_omega_kappa: MAP_OMEGA_KAPPA,
         map_omega_zeta: MAP_OMEGA_ZETA,
@@ -91,7 +100,12 @@ fn sim_options(case: &Case) -> SimOptions {
 }
 
 fn run_sim(p: &Params, o: &SimOptions) -> Result<Simulation, ReportError> {
-    simulate(p, o).map_err(|e| num(e, &format!("RK4 simulation at ζ = {}, Ω = {}", p.zeta, p.omega)))
+    simulate(p, o).map_err(|e| {
+        num(
+            e,
+            &format!("RK4 simulation at ζ = {}, Ω = {}", p.zeta, p.omega),
+        )
+    })
 }
 
 fn hb_point(p: &Params) -> Option<HbPoint> {
@@ -104,7 +118,12 @@ fn hb_point(p: &Params) -> Option<HbPoint> {
         max: r.max,
         amplitude: r.amplitude,
         rms: r.rms,
-        harmonic_amplitudes: r.harmonic_amplitudes.iter().take(6).map(|h| h.amplitude).collect(),
+        harmonic_amplitudes: r
+            .harmonic_amplitudes
+            .iter()
+            .take(6)
+            .map(|h| h.amplitude)
+            .collect(),
         truncation_error: r.truncation_error,
         mean_force_residual: r.mean_force_residual,
         spectral_radius: r.stability.spectral_radius,
@@ -154,7 +173,11 @@ fn map_of(spec: &MapSpec) -> Result<StabilityMap, ReportError> {
 fn summary(map: &StabilityMap, spec: &MapSpec, figure: &str, fixed: f64) -> MapSummary {
     MapSummary {
         figure: figure.into(),
-        plane: spec.kind.y_key().replace("kappa", "omega_kappa").replace("zeta", "omega_zeta"),
+        plane: spec
+            .kind
+            .y_key()
+            .replace("kappa", "omega_kappa")
+            .replace("zeta", "omega_zeta"),
         omega: (spec.x.min, spec.x.max, spec.x.n),
         y: (spec.y.min, spec.y.max, spec.y.n),
         fixed,
@@ -221,7 +244,11 @@ pub fn build(case: &Case, progress: &dyn Fn(&str)) -> Result<Report, ReportError
     let sp = stability_params(p);
     let floquet = analyze(&sp, &fl).map_err(|e| num(e, "Floquet analysis"))?;
     let stability = Stability {
-        moduli: floquet.multipliers.iter().map(|m| m[0].hypot(m[1])).collect(),
+        moduli: floquet
+            .multipliers
+            .iter()
+            .map(|m| m[0].hypot(m[1]))
+            .collect(),
         det_exact: (-2.0 * p.zeta * p.period()).exp(),
         decay_per_period: (-p.zeta * p.period()).exp(),
         floquet,
@@ -257,15 +284,38 @@ pub fn build(case: &Case, progress: &dyn Fn(&str)) -> Result<Report, ReportError
     let mut open_at_study_kappa = Vec::new();
     if let Some(kc) = kappa_case {
         let kmax = MAP_KAPPA_MAX.max((1.25 * study_kappa).min(0.95));
-        let ax = Axis { min: x_lo, max: x_hi, n: nx };
-        let ay = Axis { min: 0.0, max: kmax, n: nk };
+        let ax = Axis {
+            min: x_lo,
+            max: x_hi,
+            n: nx,
+        };
+        let ay = Axis {
+            min: 0.0,
+            max: kmax,
+            n: nk,
+        };
         let damped = MapSpec::omega_kappa(ax, ay, sp.clone());
-        let undamped = MapSpec::omega_kappa(ax, ay, Params { zeta: 0.0, ..sp.clone() });
+        let undamped = MapSpec::omega_kappa(
+            ax,
+            ay,
+            Params {
+                zeta: 0.0,
+                ..sp.clone()
+            },
+        );
         let (nz_x, nz) = opts.map_omega_zeta;
-        let zmax = (3.0 * p.zeta).max(0.2).min(1.0);
+        let zmax = (3.0 * p.zeta).clamp(0.2, 1.0);
         let zspec = MapSpec::omega_zeta(
-            Axis { min: x_lo, max: x_hi, n: nz_x },
-            Axis { min: 0.0, max: zmax, n: nz },
+            Axis {
+                min: x_lo,
+                max: x_hi,
+                n: nz_x,
+            },
+            Axis {
+                min: 0.0,
+                max: zmax,
+                n: nz,
+            },
             sp.clone(),
         );
         let (md, (mu, mz)) = rayon::join(
@@ -281,7 +331,8 @@ pub fn build(case: &Case, progress: &dyn Fn(&str)) -> Result<Report, ReportError
         open_at_study_kappa = margin::open_tongues(&sp, study_kappa, sx, so, &orders, range.omega)?;
     } else {
         missing.push(
-            "stability maps over (Ω, κ) need the cosine stiffness; this case has another shape".into(),
+            "stability maps over (Ω, κ) need the cosine stiffness; this case has another shape"
+                .into(),
         );
     }
     let maps = Maps {
@@ -294,7 +345,10 @@ pub fn build(case: &Case, progress: &dyn Fn(&str)) -> Result<Report, ReportError
     progress("RK4 time responses");
     let so = sim_options(case);
     let mut sim_params: Vec<Params> = vec![p.clone()];
-    sim_params.extend(opts.zeta_values.iter().map(|&z| Params { zeta: z, ..p.clone() }));
+    sim_params.extend(opts.zeta_values.iter().map(|&z| Params {
+        zeta: z,
+        ..p.clone()
+    }));
     let kappa_params: Vec<Params> = opts
         .kappa_values
         .iter()
@@ -316,10 +370,18 @@ pub fn build(case: &Case, progress: &dyn Fn(&str)) -> Result<Report, ReportError
     progress("harmonic-balance steady state");
     let hb = hb_point(p);
     if hb.is_none() {
-        missing.push(format!("harmonic-balance response at Ω = {} did not converge", p.omega));
+        missing.push(format!(
+            "harmonic-balance response at Ω = {} did not converge",
+            p.omega
+        ));
     }
     let range_omegas: Vec<f64> = if range.omega[1] > range.omega[0] {
-        Axis { min: range.omega[0], max: range.omega[1], n: RANGE_POINTS }.values()
+        Axis {
+            min: range.omega[0],
+            max: range.omega[1],
+            n: RANGE_POINTS,
+        }
+        .values()
     } else {
         vec![range.omega[0]]
     };
@@ -342,7 +404,8 @@ pub fn build(case: &Case, progress: &dyn Fn(&str)) -> Result<Report, ReportError
     // 6. Parametric studies.
     progress("parametric studies");
     let row = |value: f64, s: &Simulation| -> Result<StudyRow, ReportError> {
-        let f = analyze(&stability_params(&s.params), &fl).map_err(|e| num(e, "Floquet analysis"))?;
+        let f =
+            analyze(&stability_params(&s.params), &fl).map_err(|e| num(e, "Floquet analysis"))?;
         Ok(StudyRow {
             value,
             settling_time: s.metrics.settling_time,
@@ -365,13 +428,23 @@ pub fn build(case: &Case, progress: &dyn Fn(&str)) -> Result<Report, ReportError
         .zip(&kappa_sims)
         .map(|(&k, s)| row(k, s))
         .collect::<Result<Vec<_>, _>>()?;
-    let sweep = log_grid(x_lo.min(0.5 * p.omega), SWEEP_OMEGA_MAX.max(1.2 * range.omega[1]), opts.sweep_points);
+    let sweep = log_grid(
+        x_lo.min(0.5 * p.omega),
+        SWEEP_OMEGA_MAX.max(1.2 * range.omega[1]),
+        opts.sweep_points,
+    );
     let zeta_curves: Vec<StudyCurve> = opts
         .zeta_values
         .iter()
         .map(|&z| StudyCurve {
             value: z,
-            points: curve(&Params { zeta: z, ..p.clone() }, &sweep),
+            points: curve(
+                &Params {
+                    zeta: z,
+                    ..p.clone()
+                },
+                &sweep,
+            ),
         })
         .collect();
     let kappa_curves: Vec<StudyCurve> = kappa_params
@@ -422,8 +495,14 @@ pub fn build(case: &Case, progress: &dyn Fn(&str)) -> Result<Report, ReportError
     figures.extend(charts::time_charts(case, &sim, &zeta_sims));
     figures.extend(charts::steady_charts(case, &results));
     figures.extend(charts::study_charts(case, &results));
-    if let Some(f) = backlash_frc {
+    if let Some((f, bif)) = backlash_frc {
         figures.extend(charts::backlash_charts(case, &results, &f));
+        if let Some(b) = bif {
+            figures.push((
+                "bifurcation".into(),
+                charts::bifurcation_chart(case, &results, &b),
+            ));
+        }
     }
     let doc = text::document(&results, &figures);
     Ok(Report {
@@ -514,7 +593,10 @@ fn backlash_section(
     case: &Case,
     opts: &ReportOptions,
     missing: &mut Vec<String>,
-) -> (Backlash, Option<strutt_hb::Frc>) {
+) -> (
+    Backlash,
+    Option<(strutt_hb::Frc, Option<strutt_sim::bifurcation::Bifurcation>)>,
+) {
     let p = &case.params;
     let b = match (opts.backlash, p.backlash > 0.0) {
         (Some(b), _) => b,
@@ -523,7 +605,9 @@ fn backlash_section(
             return (
                 Backlash {
                     comparison: None,
-                    skipped: Some("no backlash configured: set `report.backlash` (b̄) in the case".into()),
+                    skipped: Some(
+                        "no backlash configured: set `report.backlash` (b̄) in the case".into(),
+                    ),
                 },
                 None,
             );
@@ -557,7 +641,11 @@ fn backlash_section(
         amplitude: e.point.amplitude,
         what,
     };
-    let folds = frc.folds.iter().map(|e| mark(e, "fold (jump)".into())).collect();
+    let folds = frc
+        .folds
+        .iter()
+        .map(|e| mark(e, "fold (jump)".into()))
+        .collect();
     let grazing = frc
         .grazing
         .iter()
@@ -565,7 +653,9 @@ fn backlash_section(
             mark(
                 e,
                 match e.grazing {
-                    Some(strutt_hb::GrazingKind::BackContact) => "back-side contact starts/stops".into(),
+                    Some(strutt_hb::GrazingKind::BackContact) => {
+                        "back-side contact starts/stops".into()
+                    }
                     _ => "contact loss starts/stops".into(),
                 },
             )
@@ -630,15 +720,49 @@ fn backlash_section(
         operating_contact_clearance,
         bifurcation: None,
     };
-    missing.push(
-        "bifurcation diagram of the backlash pair: not included in the report yet (run `strutt bifurcation` on the case)".into(),
-    );
+    let mut comparison = comparison;
+    let bif = {
+        let mut bo = strutt_sim::bifurcation::BifurcationOptions::new(
+            &pb,
+            Axis {
+                min: window[0],
+                max: window[1],
+                n: BIFURCATION_POINTS,
+            },
+        );
+        bo.point.record_periods = BIFURCATION_RECORD_PERIODS;
+        match strutt_sim::bifurcation::bifurcation(&pb, &bo) {
+            Ok(b) => {
+                let cols = b.up.columns.iter().chain(&b.down.columns);
+                let total = b.up.columns.len() + b.down.columns.len();
+                let period1 = cols.clone().filter(|c| c.period == Some(1)).count();
+                let multi = cols
+                    .clone()
+                    .filter(|c| c.period.is_some_and(|p| p > 1))
+                    .count();
+                let aperiodic = cols.filter(|c| c.period.is_none()).count();
+                comparison.bifurcation = Some(BifurcationSummary {
+                    points: BIFURCATION_POINTS,
+                    record_periods: BIFURCATION_RECORD_PERIODS,
+                    columns: total,
+                    period_one: period1,
+                    period_many: multi,
+                    not_periodic: aperiodic,
+                });
+                Some(b)
+            }
+            Err(e) => {
+                missing.push(format!("bifurcation diagram of the backlash pair: {e}"));
+                None
+            }
+        }
+    };
     (
         Backlash {
             comparison: Some(comparison),
             skipped: None,
         },
-        Some(frc),
+        Some((frc, bif)),
     )
 }
 
@@ -647,7 +771,9 @@ fn crosscheck_section(_case: &Case, missing: &mut Vec<String>) -> CrossCheck {
     CrossCheck {
         rows: vec![],
         pass: None,
-        skipped: Some("the cross-check library (`strutt_sim::check`) is not available in this build".into()),
+        skipped: Some(
+            "the cross-check library (`strutt_sim::check`) is not available in this build".into(),
+        ),
         report: None,
     }
 }

@@ -358,7 +358,24 @@ pub struct BacklashComparison {
     /// At the operating point with backlash: min x − b̄ (> 0: the teeth never separate).
     pub operating_contact_clearance: Option<f64>,
     /// Bifurcation diagram summary (if computed).
-    pub bifurcation: Option<String>,
+    pub bifurcation: Option<BifurcationSummary>,
+}
+
+/// Summary of the RK4 bifurcation diagram (up and down sweeps) of the backlash pair.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BifurcationSummary {
+    /// Ω points per sweep.
+    pub points: usize,
+    /// Periods recorded per point.
+    pub record_periods: usize,
+    /// Columns (both sweeps).
+    pub columns: usize,
+    /// Columns with a period-1 response.
+    pub period_one: usize,
+    /// Columns with a period > 1 (subharmonic) response.
+    pub period_many: usize,
+    /// Columns not periodic within the record.
+    pub not_periodic: usize,
 }
 
 /// Section 7.

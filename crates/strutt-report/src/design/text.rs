@@ -9,7 +9,11 @@ use strutt_plot::Chart;
 /// A number with 4 significant digits (scientific outside [1e-3, 1e5)).
 pub fn g(x: f64) -> String {
     if !x.is_finite() {
-        return if x.is_nan() { "n/a".into() } else { format!("{x}") };
+        return if x.is_nan() {
+            "n/a".into()
+        } else {
+            format!("{x}")
+        };
     }
     if x == 0.0 {
         return "0".into();
@@ -94,7 +98,10 @@ pub fn findings(r: &Results) -> Vec<Finding> {
             }
         }
         if let Some(r02) = st.zeta.iter().find(|x| (x.value - 0.02).abs() < 1e-12) {
-            ev.push(format!("For contrast, ζ = 0.02 settles at τ_s = {}.", opt(r02.settling_time)));
+            ev.push(format!(
+                "For contrast, ζ = 0.02 settles at τ_s = {}.",
+                opt(r02.settling_time)
+            ));
         }
         let assessment = match t {
             Some(t) if t <= 100.0 => Assessment::Holds,
@@ -103,7 +110,8 @@ pub fn findings(r: &Results) -> Vec<Finding> {
         };
         out.push(Finding {
             id: "settling-100".into(),
-            claim: "The transient settles within about 100 non-dimensional time units at ζ = 0.05.".into(),
+            claim: "The transient settles within about 100 non-dimensional time units at ζ = 0.05."
+                .into(),
             assessment,
             evidence: ev,
         });
@@ -121,9 +129,22 @@ pub fn findings(r: &Results) -> Vec<Finding> {
             row.verdict,
             g(r.drive.period)
         )];
+        let same: Vec<f64> = st.kappa.iter().map(|x| x.spectral_radius).collect();
+        if same
+            .windows(2)
+            .all(|w| (w[0] - w[1]).abs() <= 1e-9 * w[0].abs())
+        {
+            ev.push(format!(
+                "ρ is the same ({}) for every κ of the study: at this Ω the multipliers are a complex pair with |μ| = e^(−ζT) exactly, whatever κ — stiffness variation cannot destabilise the drive here.",
+                g(same[0])
+            ));
+        }
         if (r.maps.study_kappa - 0.4).abs() < 1e-12 {
             if open.is_empty() {
-                ev.push(format!("No tongue is open at κ = 0.4 and ζ = {} in the searched Ω range.", p.zeta));
+                ev.push(format!(
+                    "No tongue is open at κ = 0.4 and ζ = {} in the searched Ω range.",
+                    p.zeta
+                ));
             }
             for t in open {
                 ev.push(format!(
@@ -146,7 +167,8 @@ pub fn findings(r: &Results) -> Vec<Finding> {
         }
         out.push(Finding {
             id: "kappa-0.4-unstable".into(),
-            claim: "κ = 0.4 is \"potentially unstable\" (parametric resonance near certain Ω).".into(),
+            claim: "κ = 0.4 is \"potentially unstable\" (parametric resonance near certain Ω)."
+                .into(),
             assessment: if open.is_empty() {
                 Assessment::DoesNotHold
             } else {
@@ -177,7 +199,10 @@ pub fn findings(r: &Results) -> Vec<Finding> {
             Assessment::DoesNotHold
         };
         if st.zeta_curves.len() >= 2 {
-            let red = reductions(&st.zeta_curves[0], &st.zeta_curves[st.zeta_curves.len() - 1]);
+            let red = reductions(
+                &st.zeta_curves[0],
+                &st.zeta_curves[st.zeta_curves.len() - 1],
+            );
             if let Some(&(wm, rm)) = red.iter().max_by(|x, y| x.1.total_cmp(&y.1)) {
                 let n = red.len() as f64;
                 let big = red.iter().filter(|x| x.1 > 0.1).count() as f64 / n;
@@ -225,7 +250,10 @@ pub fn findings(r: &Results) -> Vec<Finding> {
             g(r.time_response.steady_amplitude),
             g(r.drive.forcing.first().map_or(0.0, |f| f.forcing))
         )];
-        let mono_op = st.kappa.windows(2).all(|w| w[1].steady_amplitude >= w[0].steady_amplitude);
+        let mono_op = st
+            .kappa
+            .windows(2)
+            .all(|w| w[1].steady_amplitude >= w[0].steady_amplitude);
         let mut assessment = if mono_op {
             Assessment::Holds
         } else {
@@ -242,7 +270,10 @@ pub fn findings(r: &Results) -> Vec<Finding> {
                     continue;
                 }
                 total += 1;
-                if pts.windows(2).all(|w| w[1].amplitude >= w[0].amplitude * (1.0 - 1e-9)) {
+                if pts
+                    .windows(2)
+                    .all(|w| w[1].amplitude >= w[0].amplitude * (1.0 - 1e-9))
+                {
                     mono += 1;
                 } else {
                     exceptions.push(pts[0].omega);
@@ -323,7 +354,11 @@ pub fn findings(r: &Results) -> Vec<Finding> {
                 g(m.worst_margin.margin),
                 g(m.worst_margin.omega),
                 g(m.min_headroom.headroom),
-                if m.min_headroom.lower_bound { " (lower bound: no tongue reaches the range for κ ≤ 1)" } else { "" },
+                if m.min_headroom.lower_bound {
+                    " (lower bound: no tongue reaches the range for κ ≤ 1)"
+                } else {
+                    ""
+                },
                 m.nearest.order,
                 kind_text(m.nearest.kind),
                 m.nearest.reason
@@ -342,10 +377,18 @@ pub fn findings(r: &Results) -> Vec<Finding> {
             ));
         }
         for w in &c.contact_loss {
-            ev.push(format!("The teeth separate for Ω ∈ [{}, {}].", g(w[0]), g(w[1])));
+            ev.push(format!(
+                "The teeth separate for Ω ∈ [{}, {}].",
+                g(w[0]),
+                g(w[1])
+            ));
         }
         for f in &c.folds {
-            ev.push(format!("Jump (fold) at Ω = {}, amplitude {}.", g(f.omega), g(f.amplitude)));
+            ev.push(format!(
+                "Jump (fold) at Ω = {}, amplitude {}.",
+                g(f.omega),
+                g(f.amplitude)
+            ));
         }
         if let (Some(a), Some(b)) = (&c.peak, &c.peak_zero_backlash) {
             ev.push(format!(
@@ -395,10 +438,22 @@ pub fn document(r: &Results, figures: &[(String, Chart)]) -> Doc {
     d.h(1, "1. The drive");
     let mut rows = vec![
         vec!["ζ".into(), "damping ratio".into(), g(p.zeta)],
-        vec!["k(θ)".into(), "mesh stiffness".into(), r.drive.stiffness.clone()],
-        vec!["κ₁".into(), "first stiffness harmonic".into(), g(r.drive.kappa1)],
+        vec![
+            "k(θ)".into(),
+            "mesh stiffness".into(),
+            r.drive.stiffness.clone(),
+        ],
+        vec![
+            "κ₁".into(),
+            "first stiffness harmonic".into(),
+            g(r.drive.kappa1),
+        ],
         vec!["Ω".into(), "mesh / natural frequency".into(), g(p.omega)],
-        vec!["T = 2π/Ω".into(), "excitation period".into(), g(r.drive.period)],
+        vec![
+            "T = 2π/Ω".into(),
+            "excitation period".into(),
+            g(r.drive.period),
+        ],
         vec!["F̄".into(), "mean force".into(), g(p.fbar)],
         vec!["b̄".into(), "backlash half-width".into(), g(p.backlash)],
     ];
@@ -412,34 +467,81 @@ pub fn document(r: &Results, figures: &[(String, Chart)]) -> Doc {
     d.table(&["symbol", "quantity (non-dimensional)", "value"], rows);
     if let Some(gd) = &r.drive.gear {
         let mut rows = vec![
-            vec!["Z1 / Z2".into(), "teeth".into(), format!("{} / {}", gd.pinion_teeth, gd.gear_teeth), "–".into()],
+            vec![
+                "Z1 / Z2".into(),
+                "teeth".into(),
+                format!("{} / {}", gd.pinion_teeth, gd.gear_teeth),
+                "–".into(),
+            ],
             vec!["m".into(), "module".into(), g(gd.module_mm), "mm".into()],
-            vec!["α".into(), "pressure angle".into(), g(gd.pressure_angle_deg), "°".into()],
-            vec!["I1".into(), "pinion inertia".into(), g(gd.pinion_inertia), "kg m²".into()],
-            vec!["I2".into(), "gear inertia".into(), g(gd.gear_inertia), "kg m²".into()],
+            vec![
+                "α".into(),
+                "pressure angle".into(),
+                g(gd.pressure_angle_deg),
+                "°".into(),
+            ],
+            vec![
+                "I1".into(),
+                "pinion inertia".into(),
+                g(gd.pinion_inertia),
+                "kg m²".into(),
+            ],
+            vec![
+                "I2".into(),
+                "gear inertia".into(),
+                g(gd.gear_inertia),
+                "kg m²".into(),
+            ],
         ];
         for (name, sym, v, unit) in &r.drive.conversion_table {
             rows.push(vec![sym.clone(), name.clone(), g(*v), unit.clone()]);
         }
-        if let (Some(hz), Some(rpm), Some(grpm)) = (r.drive.mesh_hz, r.drive.pinion_rpm, r.drive.gear_rpm) {
-            rows.push(vec!["f_e".into(), format!("mesh frequency at Ω = {}", p.omega), g(hz), "Hz".into()]);
-            rows.push(vec!["n1".into(), format!("pinion speed at Ω = {}", p.omega), g(rpm), "rpm".into()]);
-            rows.push(vec!["n2".into(), "bull-gear speed".into(), g(grpm), "rpm".into()]);
+        if let (Some(hz), Some(rpm), Some(grpm)) =
+            (r.drive.mesh_hz, r.drive.pinion_rpm, r.drive.gear_rpm)
+        {
+            rows.push(vec![
+                "f_e".into(),
+                format!("mesh frequency at Ω = {}", p.omega),
+                g(hz),
+                "Hz".into(),
+            ]);
+            rows.push(vec![
+                "n1".into(),
+                format!("pinion speed at Ω = {}", p.omega),
+                g(rpm),
+                "rpm".into(),
+            ]);
+            rows.push(vec![
+                "n2".into(),
+                "bull-gear speed".into(),
+                g(grpm),
+                "rpm".into(),
+            ]);
         }
         d.table(&["symbol", "quantity (physical)", "value", "unit"], rows);
         d.p("Conversion: r = m Z cos α / 2, m_e = I1 I2 / (I1 r2² + I2 r1²), ω_n = sqrt(k_m / m_e), mesh frequency ω_e = Z1 Ω1, Ω = ω_e / ω_n, pinion rpm = Ω ω_n 60 / (2π Z1).");
     }
     let rg = &r.drive.range;
     d.p(format!(
-        "Operating range: Ω ∈ [{}, {}]{} (source: {:?}).",
+        "Operating range: Ω ∈ [{}, {}]{} (from {}).",
         g(rg.omega[0]),
         g(rg.omega[1]),
         match (rg.rpm, r.drive.range_mesh_hz) {
-            (Some([a, b]), Some([ha, hb])) =>
-                format!(", pinion {}–{} rpm, mesh frequency {}–{} Hz", g(a), g(b), g(ha), g(hb)),
+            (Some([a, b]), Some([ha, hb])) => format!(
+                ", pinion {}–{} rpm, mesh frequency {}–{} Hz",
+                g(a),
+                g(b),
+                g(ha),
+                g(hb)
+            ),
             _ => String::new(),
         },
-        rg.source
+        match rg.source {
+            crate::margin::RangeSource::RpmRange => "margin.rpm_range",
+            crate::margin::RangeSource::OmegaRange => "margin.omega_range",
+            crate::margin::RangeSource::OperatingPoint =>
+                "the operating point (no range in [margin])",
+        }
     ));
 
     // 2.
@@ -453,16 +555,39 @@ pub fn document(r: &Results, figures: &[(String, Chart)]) -> Doc {
                 "Floquet multipliers μ".into(),
                 f.multipliers
                     .iter()
-                    .map(|m| format!("{} {} {}i", g(m[0]), if m[1] < 0.0 { "−" } else { "+" }, g(m[1].abs())))
+                    .map(|m| {
+                        format!(
+                            "{} {} {}i",
+                            g(m[0]),
+                            if m[1] < 0.0 { "−" } else { "+" },
+                            g(m[1].abs())
+                        )
+                    })
                     .collect::<Vec<_>>()
                     .join(", "),
             ],
-            vec!["|μ|".into(), s.moduli.iter().map(|m| g(*m)).collect::<Vec<_>>().join(", ")],
+            vec![
+                "|μ|".into(),
+                s.moduli
+                    .iter()
+                    .map(|m| g(*m))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            ],
             vec!["spectral radius ρ".into(), g(f.spectral_radius)],
             vec!["margin 1 − ρ".into(), g(f.margin)],
-            vec!["verdict".into(), format!("{:?} ({:?})", f.verdict, f.instability)],
-            vec!["det Φ(T) / exact e^(−2ζT)".into(), format!("{} / {}", g(f.det), g(s.det_exact))],
-            vec!["Liouville residual |det Φ / e^(−2ζT) − 1|".into(), g(f.liouville_residual)],
+            vec![
+                "verdict".into(),
+                format!("{:?} ({:?})", f.verdict, f.instability),
+            ],
+            vec![
+                "det Φ(T) / exact e^(−2ζT)".into(),
+                format!("{} / {}", g(f.det), g(s.det_exact)),
+            ],
+            vec![
+                "Liouville residual |det Φ / e^(−2ζT) − 1|".into(),
+                g(f.liouville_residual),
+            ],
             vec!["integration steps".into(), f.steps.to_string()],
         ],
     );
@@ -477,7 +602,19 @@ pub fn document(r: &Results, figures: &[(String, Chart)]) -> Doc {
         let crit: Vec<String> = m
             .critical
             .iter()
-            .map(|c| format!("n = {}: {} {} at Ω = {}", c.order, if m.plane == "omega_kappa" { "κ*" } else { "ζ*" }, g(c.value), g(c.omega)))
+            .map(|c| {
+                format!(
+                    "n = {}: {} {} at Ω = {}",
+                    c.order,
+                    if m.plane == "omega_kappa" {
+                        "κ*"
+                    } else {
+                        "ζ*"
+                    },
+                    g(c.value),
+                    g(c.omega)
+                )
+            })
             .collect();
         d.p(format!(
             "Map {} over Ω ∈ [{}, {}] ({} points) × {} ∈ [{}, {}] ({} points), {} = {}: {} of the grid stable, max Liouville residual {}. Traced tongues: {}.",
@@ -520,7 +657,12 @@ pub fn document(r: &Results, figures: &[(String, Chart)]) -> Doc {
             .collect();
         rows.push(vec![
             "nearest tongue".into(),
-            format!("n = {} ({}); {}", m.nearest.order, kind_text(m.nearest.kind), m.nearest.reason),
+            format!(
+                "n = {} ({}); {}",
+                m.nearest.order,
+                kind_text(m.nearest.kind),
+                m.nearest.reason
+            ),
             "–".into(),
             "–".into(),
         ]);
@@ -559,11 +701,23 @@ pub fn document(r: &Results, figures: &[(String, Chart)]) -> Doc {
         g(t.mean_force_residual)
     ));
     for (stem, cap) in [
-        ("sim_x_startup", "Start-up transient x(τ) from rest, with the settling time marked."),
+        (
+            "sim_x_startup",
+            "Start-up transient x(τ) from rest, with the settling time marked.",
+        ),
         ("sim_x_time", "The whole simulated history x(τ)."),
-        ("sim_phase", "Phase portrait: transient and the steady periodic orbit (last period)."),
-        ("sim_spectrum", "Amplitude spectrum of the steady state: lines at the mesh harmonics kΩ (the stiffness-modulation sidebands of the mean deflection), natural frequency marked."),
-        ("startup_zeta", "Start-up transients for each damping ratio of the study."),
+        (
+            "sim_phase",
+            "Phase portrait: transient and the steady periodic orbit (last period).",
+        ),
+        (
+            "sim_spectrum",
+            "Amplitude spectrum of the steady state: lines at the mesh harmonics kΩ (the stiffness-modulation sidebands of the mean deflection), natural frequency marked.",
+        ),
+        (
+            "startup_zeta",
+            "Start-up transients for each damping ratio of the study.",
+        ),
     ] {
         if has(stem) {
             d.figure(stem, cap);
@@ -583,11 +737,31 @@ pub fn document(r: &Results, figures: &[(String, Chart)]) -> Doc {
     d.h(1, "5. Steady-state response");
     let ss = &r.steady_state;
     let mut rows = vec![
-        vec!["mean".into(), g(t.steady.mean), ss.hb.as_ref().map_or("–".into(), |h| g(h.mean))],
-        vec!["min".into(), g(t.steady.min), ss.hb.as_ref().map_or("–".into(), |h| g(h.min))],
-        vec!["max".into(), g(t.steady.max), ss.hb.as_ref().map_or("–".into(), |h| g(h.max))],
-        vec!["amplitude (half peak-to-peak)".into(), g(t.steady_amplitude), ss.hb.as_ref().map_or("–".into(), |h| g(h.amplitude))],
-        vec!["RMS about the mean".into(), g(t.steady.rms), ss.hb.as_ref().map_or("–".into(), |h| g(h.rms))],
+        vec![
+            "mean".into(),
+            g(t.steady.mean),
+            ss.hb.as_ref().map_or("–".into(), |h| g(h.mean)),
+        ],
+        vec![
+            "min".into(),
+            g(t.steady.min),
+            ss.hb.as_ref().map_or("–".into(), |h| g(h.min)),
+        ],
+        vec![
+            "max".into(),
+            g(t.steady.max),
+            ss.hb.as_ref().map_or("–".into(), |h| g(h.max)),
+        ],
+        vec![
+            "amplitude (half peak-to-peak)".into(),
+            g(t.steady_amplitude),
+            ss.hb.as_ref().map_or("–".into(), |h| g(h.amplitude)),
+        ],
+        vec![
+            "RMS about the mean".into(),
+            g(t.steady.rms),
+            ss.hb.as_ref().map_or("–".into(), |h| g(h.rms)),
+        ],
     ];
     for k in 1..=5usize {
         rows.push(vec![
@@ -599,7 +773,10 @@ pub fn document(r: &Results, figures: &[(String, Chart)]) -> Doc {
                 .map_or("–".into(), |a| g(*a)),
         ]);
     }
-    d.table(&["statistic", "RK4 (last period)", "harmonic balance"], rows);
+    d.table(
+        &["statistic", "RK4 (last period)", "harmonic balance"],
+        rows,
+    );
     if let (Some(h), Some(dd)) = (&ss.hb, ss.hb_vs_rk4_peak_to_peak) {
         d.p(format!(
             "Harmonic balance with H = {} harmonics (truncation estimate {}), orbit ρ = {} ({}); its peak-to-peak differs from RK4's by {} (relative). Quasi-static estimate F̄κ/(1 − κ²) = {}.",
@@ -630,7 +807,15 @@ pub fn document(r: &Results, figures: &[(String, Chart)]) -> Doc {
             continue;
         }
         d.table(
-            &[sym, "settling time τ_s", "steady amplitude", "steady mean", "ρ", "margin 1 − ρ", "verdict"],
+            &[
+                sym,
+                "settling time τ_s",
+                "steady amplitude",
+                "steady mean",
+                "ρ",
+                "margin 1 − ρ",
+                "verdict",
+            ],
             rows.iter()
                 .map(|x| {
                     vec![
@@ -652,10 +837,22 @@ pub fn document(r: &Results, figures: &[(String, Chart)]) -> Doc {
         p.omega
     ));
     for (stem, cap) in [
-        ("study_zeta", "Damping study at the operating point: settling time, steady amplitude and margin against ζ."),
-        ("study_kappa", "Stiffness-variation study at the operating point: settling time, steady amplitude and margin against κ."),
-        ("frc_wide_zeta", "Steady-state amplitude against Ω for each ζ (harmonic balance, log scale): damping matters only near the resonances."),
-        ("frc_wide_kappa", "Steady-state amplitude against Ω for each κ (dashed: unstable orbits inside open tongues)."),
+        (
+            "study_zeta",
+            "Damping study at the operating point: settling time, steady amplitude and margin against ζ.",
+        ),
+        (
+            "study_kappa",
+            "Stiffness-variation study at the operating point: settling time, steady amplitude and margin against κ.",
+        ),
+        (
+            "frc_wide_zeta",
+            "Steady-state amplitude against Ω for each ζ (harmonic balance, log scale): damping matters only near the resonances.",
+        ),
+        (
+            "frc_wide_kappa",
+            "Steady-state amplitude against Ω for each κ (dashed: unstable orbits inside open tongues).",
+        ),
     ] {
         if has(stem) {
             d.figure(stem, cap);
@@ -689,8 +886,17 @@ pub fn document(r: &Results, figures: &[(String, Chart)]) -> Doc {
             if !rows.is_empty() {
                 d.table(&["event", "Ω", "amplitude"], rows);
             }
+            if let Some(b) = &c.bifurcation {
+                d.p(format!(
+                    "Bifurcation diagram (RK4, {} Ω points per sweep, up and down with the state carried over, {} periods recorded): {} of {} columns period-1, {} with a longer period (subharmonic), {} not periodic within the record.",
+                    b.points, b.record_periods, b.period_one, b.columns, b.period_many, b.not_periodic
+                ));
+            }
             if has("backlash_frc") {
                 d.figure("backlash_frc", "Frequency-response curves with and without backlash: folds (triangles, jumps), grazing (crosses), contact-loss intervals (bands); dashed: unstable orbits.");
+            }
+            if has("bifurcation") {
+                d.figure("bifurcation", "Bifurcation diagram of the pair with backlash: Poincaré samples x(jT) against Ω, upward and downward sweeps (one dot per period: period-1 motion is one dot per Ω; where the sweeps agree the downward dots cover the upward ones).");
             }
         }
         (None, Some(why)) => d.p(format!("Not computed: {why}.")),
@@ -700,7 +906,17 @@ pub fn document(r: &Results, figures: &[(String, Chart)]) -> Doc {
     // 8.
     d.h(1, "8. Cross-check");
     if !r.crosscheck.rows.is_empty() {
-        d.table(&["quantity", "solver A", "solver B", "difference", "tolerance", "result"], r.crosscheck.rows.clone());
+        d.table(
+            &[
+                "quantity",
+                "solver A",
+                "solver B",
+                "difference",
+                "tolerance",
+                "result",
+            ],
+            r.crosscheck.rows.clone(),
+        );
     } else if let Some(why) = &r.crosscheck.skipped {
         d.p(format!("Not available: {why}. Built-in checks reported above: Liouville residual {} at the operating point; RK4 vs harmonic balance peak-to-peak {}; mean-force identity {}.",
             g(r.stability.floquet.liouville_residual),
@@ -711,7 +927,10 @@ pub fn document(r: &Results, figures: &[(String, Chart)]) -> Doc {
     // 9.
     d.h(1, "9. Findings");
     for f in &r.findings {
-        d.h(2, format!("{} — {}", f.claim, assessment_text(f.assessment)));
+        d.h(
+            2,
+            format!("{} — {}", f.claim, assessment_text(f.assessment)),
+        );
         d.list(f.evidence.clone());
     }
     if !r.missing.is_empty() {
