@@ -10,6 +10,8 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use strutt_map::chart::{self, OperatingPoint};
 use strutt_map::json::{MapFile, write_json};
+use strutt_map::resume::{self, Checkpoint};
+use strutt_map::shard::{self, CostModel, ShardError, ShardId};
 use strutt_map::spec::{RASTER_BYTES_PER_CELL, y_of};
 use strutt_map::tongue::{orders_in, trace_orders};
 use strutt_map::{Axis, FieldNames, MapError, MapSpec, Plane, Raster, StabilityMap, Tongues};
@@ -61,13 +63,18 @@ pub struct Args {
     /// Case file (TOML, or JSON by extension). Without it, flags give the parameters.
     case: Option<PathBuf>,
     /// Ω axis MIN:MAX:N, endpoints included (default: the case's [map] omega, else 0.2:4:400).
-    #[arg(long, value_name = "MIN:MAX:N", value_parser = Axis::parse)]
+    #[arg(long, value_name = "MIN:MAX:N", value_parser = Axis::parse, allow_hyphen_values = true)]
     omega: Option<Axis>,
     /// κ axis MIN:MAX:N within [0, 1] (default 0:1:200); or one value K, the κ of an Ω × ζ map.
-    #[arg(long, value_name = "MIN:MAX:N|K", value_parser = parse_kappa)]
+    #[arg(long, value_name = "MIN:MAX:N|K", value_parser = parse_kappa, allow_hyphen_values = true)]
     kappa: Option<KappaArg>,
     /// ζ axis MIN:MAX:N within [0, 1]: makes an Ω × ζ map.
-    #[arg(long = "zeta-axis", value_name = "MIN:MAX:N", value_parser = Axis::parse)]
+    #[arg(
+        long = "zeta-axis",
+        value_name = "MIN:MAX:N",
+        value_parser = Axis::parse,
+        allow_hyphen_values = true
+    )]
     zeta_axis: Option<Axis>,
     /// Damping ratio ζ ≥ 0 of an Ω × κ map.
     #[arg(long)]
@@ -96,6 +103,14 @@ pub struct Args {
     /// Print a JSON summary instead of a table.
     #[arg(long)]
     json: bool,
+    /// Compute only shard K of N (1 ≤ K ≤ N): a contiguous, cost-balanced block of the
+    /// grid, written to OUT/shard-000K-of-000N.shard for `strutt merge` (nothing else).
+    #[arg(long, value_name = "K/N")]
+    shard: Option<ShardId>,
+    /// Keep no progress chunks in OUT/.progress (by default a rerun of an interrupted map
+    /// continues from its completed chunks).
+    #[arg(long)]
+    no_resume: bool,
 }
 
 /// Summary printed with `--json`.
@@ -285,17 +300,113 @@ fn resolve(args: &Args) -> Result<(Case, CaseArgs, MapSpec, bool), CliError> {
     Ok((case, case_args, spec, has_case))
 }
 
-/// Run.
+fn shard_error(e: ShardError) -> CliError {
+    match e {
+        ShardError::Io { .. } => CliError::Io(e.to_string()),
+        e => CliError::Input(e.to_string()),
+    }
+}
+
+/// Run: the whole map (in resumable chunks), or one shard of it (`--shard K/N`).
 pub fn run(args: Args) -> Result<u8, CliError> {
     let prepared = prepare(&args)?;
-    let pb = progress(prepared.spec.x.n as u64, "map");
-    let raster = strutt_map::in_pool(args.threads, || {
-        strutt_map::raster(&prepared.spec, &|| pb.inc(1))
+    let spec = &prepared.spec;
+    let out_dir = args
+        .out
+        .clone()
+        .unwrap_or_else(|| default_out(&prepared.case, "map"));
+    let cost = CostModel::default();
+    let points = spec.x.n * spec.y.n;
+    let (range, progress_dir) = match args.shard {
+        Some(id) => (
+            shard::shard_range(spec, id, &cost).map_err(shard_error)?,
+            out_dir.join(format!(
+                "{}-{}",
+                resume::PROGRESS_DIR,
+                shard::shard_file_name(id.k, id.n).trim_end_matches(".shard")
+            )),
+        ),
+        None => (0..points, out_dir.join(resume::PROGRESS_DIR)),
+    };
+    let checkpoint = (!args.no_resume).then_some(Checkpoint {
+        dir: &progress_dir,
+        identity: &prepared.identity,
+    });
+    let pb = progress(range.len() as u64, "map");
+    let (chunks, stats) = strutt_map::in_pool(args.threads, || {
+        resume::compute_resumable(
+            spec,
+            range.clone(),
+            resume::DEFAULT_CHUNKS,
+            &cost,
+            checkpoint,
+            &|n| pb.inc(n as u64),
+        )
     })
     .map_err(input)?
-    .map_err(input)?;
+    .map_err(shard_error)?;
     pb.finish_and_clear();
-    finish(&args, &prepared, raster)
+    if stats.reused > 0 {
+        eprintln!(
+            "resumed: {} of {} chunks from {}",
+            stats.reused,
+            stats.chunks,
+            progress_dir.display()
+        );
+    }
+    let code = match args.shard {
+        Some(id) => write_shard(&args, &prepared, id, &cost, chunks, &out_dir)?,
+        None => finish(&args, &prepared, shard::assemble(spec, chunks))?,
+    };
+    resume::clear(&progress_dir).map_err(shard_error)?;
+    Ok(code)
+}
+
+/// Write shard `id` (atomically, synced) and report it.
+fn write_shard(
+    args: &Args,
+    prepared: &Prepared,
+    id: ShardId,
+    cost: &CostModel,
+    chunks: Vec<shard::Block>,
+    out_dir: &Path,
+) -> Result<u8, CliError> {
+    let spec = &prepared.spec;
+    let block = shard::Block::concat(chunks);
+    let header = shard::BlockHeader::new(
+        shard::BlockKind::Shard { shard: id },
+        [spec.x.n, spec.y.n],
+        block.range.clone(),
+        *cost,
+        prepared.identity.clone(),
+    );
+    let path = out_dir.join(shard::shard_file_name(id.k, id.n));
+    shard::write_block(&path, &header, &block, true).map_err(shard_error)?;
+    let omega = spec.x.values();
+    let share = shard::range_cost(&omega, spec.y.n, block.range.clone(), cost)
+        / shard::range_cost(&omega, spec.y.n, 0..spec.x.n * spec.y.n, cost);
+    if args.json {
+        let s = serde_json::json!({
+            "shard": id.to_string(),
+            "file": path.display().to_string(),
+            "points": [block.range.start, block.range.end],
+            "rows": header.rows,
+            "cost_share": share,
+            "fingerprint": header.fingerprint,
+        });
+        print!("{}", to_json(&s)?);
+    } else {
+        println!(
+            "shard {id}: points {}..{} (Ω rows {}..={}, {:.2} % of the cost) -> {}",
+            block.range.start,
+            block.range.end,
+            header.rows[0],
+            header.rows[1],
+            100.0 * share,
+            path.display()
+        );
+    }
+    Ok(0)
 }
 
 /// Output stage, shared with `strutt merge`: trace the tongues, build the charts, then write
@@ -397,6 +508,17 @@ fn build_charts(
     let damped_title = match spec.kind {
         Plane::OmegaKappa => format!("{}: stability map, ζ = {}", case.name, spec.base.zeta),
         Plane::OmegaZeta => format!("{}: stability map over Ω × ζ", case.name),
+    };
+    // Say so in the title when the operating point lies outside the map.
+    let outside = op.as_ref().filter(|p| {
+        p.omega < spec.x.min || p.omega > spec.x.max || p.y < spec.y.min || p.y > spec.y.max
+    });
+    let damped_title = match outside {
+        Some(p) => format!(
+            "{damped_title} (operating point Ω = {} lies outside)",
+            p.omega
+        ),
+        None => damped_title,
     };
     let damped = chart::heat_map(map, &damped_title, op.as_ref());
     let mut charts = vec![("map", strutt_plot::Chart::from(damped.clone()))];
