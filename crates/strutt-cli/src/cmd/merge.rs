@@ -1,15 +1,107 @@
-//! `strutt merge` (placeholder until its solver lands; exits 2 with a clear message).
-use crate::common::CliError;
+//! `strutt merge`: join the shards of a sharded map (`strutt map … --shard K/N`) into the
+//! map a single `strutt map …` run writes, byte for byte.
+//!
+//! Every shard carries the identity of its map (tool version, the map command's arguments,
+//! case, parameters, options, plane and axes) and a checksum. Merge refuses, naming the
+//! shard file: a missing, duplicated, truncated or corrupt shard, a shard of another map
+//! (foreign case, options, grid or shard count) or of another version. It then rebuilds the
+//! map command from the identity, checks that the case still resolves to the same map (the
+//! case file did not change since), reassembles the raster and hands it to the map
+//! command's own output stage: the same tracing, charts and JSON writer.
 
-/// Arguments of `strutt merge`.
+use crate::cmd::map;
+use crate::common::CliError;
+use clap::Parser;
+use std::path::PathBuf;
+use strutt_map::shard::{self, ShardError};
+
+/// Merge the shards of a map (`strutt map … --shard K/N --out DIR`) into the map a single
+/// process writes (same map.json and chart bytes). DIR… are shard directories (every
+/// *.shard file in them) or shard files. Exit code 2 if a shard is missing, duplicated,
+/// truncated, corrupt or of another map or version; the error names the shard file.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Remaining arguments (ignored until the command is built).
-    #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
-    rest: Vec<String>,
+    /// Shard directories or shard files.
+    #[arg(required = true, value_name = "DIR")]
+    inputs: Vec<PathBuf>,
+    /// Output directory of the merged map (default: the map command's default,
+    /// reports/out/<case>/map).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Worker threads for tracing and charts (default: one per core).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Print a JSON summary instead of a table.
+    #[arg(long)]
+    json: bool,
+}
+
+/// `strutt map`'s arguments, parsed from the argument list stored in a shard.
+#[derive(Debug, Parser)]
+#[command(name = "map", no_binary_name = false)]
+struct MapCommand {
+    #[command(flatten)]
+    args: map::Args,
+}
+
+fn shard_error(e: ShardError) -> CliError {
+    CliError::Input(e.to_string())
 }
 
 /// Run.
-pub fn run(_args: Args) -> Result<u8, CliError> {
-    Err(CliError::Unavailable("merge"))
+pub fn run(args: Args) -> Result<u8, CliError> {
+    if args.threads == Some(0) {
+        return Err(CliError::Input(
+            "invalid `--threads` = 0: must be ≥ 1".into(),
+        ));
+    }
+    let shards = shard::read_shards(&args.inputs).map_err(shard_error)?;
+    let (identity, cost, shards) =
+        shard::check_shards(shards, &args.inputs).map_err(shard_error)?;
+    let first = shards[0].path.clone();
+    let fingerprint = shards[0].header.fingerprint.clone();
+
+    // The map command the shards were cut from, with this run's output flags.
+    let argv: Vec<String> = identity
+        .get(map::IDENTITY_ARGV)
+        .and_then(|v| serde_json::from_value(v.clone()).ok())
+        .ok_or_else(|| {
+            CliError::Input(format!(
+                "shard {} is corrupt: its identity has no map command",
+                first.display()
+            ))
+        })?;
+    let mut full = vec!["map".to_string()];
+    full.extend(argv);
+    if let Some(o) = &args.out {
+        full.push("--out".into());
+        full.push(o.display().to_string());
+    }
+    if let Some(t) = args.threads {
+        full.push("--threads".into());
+        full.push(t.to_string());
+    }
+    if args.json {
+        full.push("--json".into());
+    }
+    let cmd = MapCommand::try_parse_from(&full).map_err(|e| {
+        CliError::Input(format!(
+            "shard {}: its map command `{}` does not parse in this build: {e}",
+            first.display(),
+            full.join(" ")
+        ))
+    })?;
+    let prepared = map::prepare(&cmd.args)?;
+    if shard::fingerprint(&prepared.identity) != fingerprint {
+        let what = shard::identity_difference(&identity, &prepared.identity)
+            .map(|(field, then, now)| format!("`{field}` was {then}, is now {now}"))
+            .unwrap_or_else(|| "the identity differs".into());
+        return Err(CliError::Input(format!(
+            "the shards in {} were computed for another state of the case (was the case file edited since?): {what}",
+            first.parent().unwrap_or(&first).display()
+        )));
+    }
+    let blocks = shard::blocks_for(&prepared.spec, &cost, shards).map_err(shard_error)?;
+    let raster = shard::assemble(&prepared.spec, blocks);
+    map::finish(&cmd.args, &prepared, raster)
 }
