@@ -12,7 +12,7 @@ use std::f64::consts::PI;
 pub enum MeshStiffness {
     /// k = 1 + κ cos(θ + φ) (the source article's model).
     Cosine {
-        /// Relative stiffness variation κ = k_a / k_m, in [0, 1).
+        /// Relative stiffness variation κ = k_a / k_m, in [0, 1].
         kappa: f64,
         /// Phase φ (rad).
         #[serde(default)]
@@ -63,11 +63,11 @@ impl MeshStiffness {
             MeshStiffness::Cosine { kappa, phase } => {
                 check::finite(&format!("{field}.phase"), *phase)?;
                 let k = check::non_negative(&format!("{field}.kappa"), *kappa)?;
-                if k >= 1.0 {
+                if k > 1.0 {
                     return Err(ModelError::range(
                         format!("{field}.kappa"),
                         k,
-                        "in [0, 1) (the stiffness must stay positive)",
+                        "in [0, 1] (the stiffness must stay non-negative)",
                     ));
                 }
             }
@@ -77,11 +77,11 @@ impl MeshStiffness {
                     h.validate(&format!("{field}.harmonics[{i}]"))?;
                     sum += h.amplitude;
                 }
-                if sum >= 1.0 {
+                if sum > 1.0 {
                     return Err(ModelError::range(
                         format!("{field}.harmonics"),
                         sum,
-                        "Σ κ_j < 1 (the stiffness must stay positive)",
+                        "Σ κ_j ≤ 1 (the stiffness must stay non-negative)",
                     ));
                 }
             }

@@ -189,11 +189,11 @@ impl MapStudy {
         }
         if let Some(a) = &self.kappa {
             a.validate("map.kappa")?;
-            if a.min < 0.0 || a.max >= 1.0 {
+            if a.min < 0.0 || a.max > 1.0 {
                 return Err(ModelError::OutOfRange {
                     field: "map.kappa".into(),
                     value: format!("{}:{}:{}", a.min, a.max, a.n),
-                    allowed: "within [0, 1)".into(),
+                    allowed: "within [0, 1]".into(),
                 });
             }
         }
