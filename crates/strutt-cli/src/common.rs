@@ -51,7 +51,7 @@ pub struct CaseArgs {
     /// Damping ratio ζ ≥ 0.
     #[arg(long)]
     pub zeta: Option<f64>,
-    /// Stiffness variation κ of the cosine stiffness k = 1 + κ cos Ωτ, in [0, 1).
+    /// Stiffness variation κ of the cosine stiffness k = 1 + κ cos Ωτ, in [0, 1].
     #[arg(long)]
     pub kappa: Option<f64>,
     /// Mesh frequency ratio Ω = ω_e / ω_n > 0.
