@@ -3,7 +3,7 @@ CARGO ?= cargo
 STRUTT := target/release/strutt
 CASE ?= reports/cases/baseline.toml
 
-.PHONY: run test lint bench doc build clean setup-chromium
+.PHONY: run test lint bench doc build clean setup-chromium test-slurm
 
 ## build the CLI (release profile: the numerics are heavy)
 build:
@@ -34,6 +34,11 @@ bench:
 ## API documentation
 doc:
 	$(CARGO) doc --workspace --no-deps
+
+## sharded map on a real single-node Slurm (as root: installs slurm-wlm and munge, starts
+## them on localhost), merged and compared byte for byte with a local run
+test-slurm: build
+	bash tests/slurm/run.sh
 
 clean:
 	$(CARGO) clean
