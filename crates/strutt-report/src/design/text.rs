@@ -74,7 +74,7 @@ pub fn findings(r: &Results) -> Vec<Finding> {
         let tr = &r.time_response;
         let mut ev = vec![format!(
             "RK4 at ζ = 0.05, Ω = {}: settling time τ_s = {} with the {} band ({}).",
-            p.omega,
+            g(p.omega),
             opt(t),
             pct(tr.settle_fraction),
             tr.settle_definition
@@ -121,13 +121,22 @@ pub fn findings(r: &Results) -> Vec<Finding> {
     if let Some(row) = st.kappa.iter().find(|x| (x.value - 0.4).abs() < 1e-12) {
         let open = &r.maps.open_at_study_kappa;
         let mut ev = vec![format!(
-            "At the operating point Ω = {}{} with κ = 0.4: ρ = {}, margin 1 − ρ = {}, verdict {:?} — far from unstable (ρ ≈ e^(−ζT) with T = 2π/Ω = {}).",
-            p.omega,
+            "At the operating point Ω = {}{} with κ = 0.4: ρ = {}, margin 1 − ρ = {}, verdict {:?}{}.",
+            g(p.omega),
             rpm_text(r, p.omega),
             g(row.spectral_radius),
             g(row.margin),
             row.verdict,
-            g(r.drive.period)
+            if row.margin > 0.5 {
+                format!(
+                    " — far from unstable (ρ ≈ e^(−ζT) with T = 2π/Ω = {})",
+                    g(r.drive.period)
+                )
+            } else if row.margin <= 0.0 {
+                " — unstable at the operating point itself".to_string()
+            } else {
+                " — stable, but with a small margin".to_string()
+            }
         )];
         let same: Vec<f64> = st.kappa.iter().map(|x| x.spectral_radius).collect();
         if same
@@ -169,7 +178,9 @@ pub fn findings(r: &Results) -> Vec<Finding> {
             id: "kappa-0.4-unstable".into(),
             claim: "κ = 0.4 is \"potentially unstable\" (parametric resonance near certain Ω)."
                 .into(),
-            assessment: if open.is_empty() {
+            assessment: if row.margin <= 0.0 {
+                Assessment::Holds
+            } else if open.is_empty() {
                 Assessment::DoesNotHold
             } else {
                 Assessment::Qualified
@@ -183,13 +194,18 @@ pub fn findings(r: &Results) -> Vec<Finding> {
         let (a, b) = (&st.zeta[0], &st.zeta[st.zeta.len() - 1]);
         let red_op = 1.0 - b.steady_amplitude / a.steady_amplitude;
         let mut ev = vec![format!(
-            "At Ω = {} (RK4): amplitude {} at ζ = {} and {} at ζ = {}: a reduction of {} — the drive runs far below resonance, where damping hardly matters.",
-            p.omega,
+            "At Ω = {} (RK4): amplitude {} at ζ = {} and {} at ζ = {}: a reduction of {}{}.",
+            g(p.omega),
             g(a.steady_amplitude),
             a.value,
             g(b.steady_amplitude),
             b.value,
-            pct(red_op)
+            pct(red_op),
+            if p.omega < 0.3 {
+                " — the drive runs far below resonance, where damping hardly matters"
+            } else {
+                ""
+            }
         )];
         let mut assessment = if red_op > 0.0 && red_op < 0.1 {
             Assessment::Qualified
@@ -238,8 +254,8 @@ pub fn findings(r: &Results) -> Vec<Finding> {
     if st.kappa.len() >= 2 {
         let (a, b) = (&st.kappa[0], &st.kappa[st.kappa.len() - 1]);
         let mut ev = vec![format!(
-            "At Ω = {} (RK4): amplitude {} at κ = {} and {} at κ = {} (×{}). Far below resonance the response is quasi-static, x ≈ F̄/k(τ): its half range F̄κ/(1 − κ²) = {} at the case κ = {} (RK4: {}), so the stiffness modulation of the static deflection, not the STE forcing (η Ω² = {}), dominates.",
-            p.omega,
+            "At Ω = {} (RK4): amplitude {} at κ = {} and {} at κ = {} (×{}). Far below resonance (Ω ≪ 1) the response is quasi-static, x ≈ F̄/k(τ): its half range F̄κ/(1 − κ²) = {} at the case κ = {} (RK4: {}), so the stiffness modulation of the static deflection, not the STE forcing (η Ω² = {}), dominates.",
+            g(p.omega),
             g(a.steady_amplitude),
             a.value,
             g(b.steady_amplitude),
@@ -370,7 +386,7 @@ pub fn findings(r: &Results) -> Vec<Finding> {
         if let Some(cl) = c.operating_contact_clearance {
             ev.push(format!(
                 "At the operating Ω = {} a pair with backlash b̄ = {} keeps contact: min x − b̄ = {} {} 0.",
-                p.omega,
+                g(p.omega),
                 g(c.backlash),
                 g(cl),
                 if cl > 0.0 { ">" } else { "≤" }
