@@ -6,14 +6,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 /// The test grid: Ω down to 0.2 so that the cost balance matters, small enough to be quick.
-const MAP: [&str; 6] = [
-    "--omega",
-    "0.2:4:37",
-    "--kappa",
-    "0:1:23",
-    "--zeta",
-    "0.05",
-];
+const MAP: [&str; 6] = ["--omega", "0.2:4:37", "--kappa", "0:1:23", "--zeta", "0.05"];
 
 fn strutt() -> Command {
     Command::new(env!("CARGO_BIN_EXE_strutt"))
@@ -154,7 +147,12 @@ fn missing_duplicated_truncated_and_foreign_shards_are_refused() {
     std::fs::copy(&s2, &dup).unwrap();
     fails_naming(
         &merge(&[&shards], &out),
-        &["duplicated", "2/3", "copy-of-2.shard", "shard-0002-of-0003.shard"],
+        &[
+            "duplicated",
+            "2/3",
+            "copy-of-2.shard",
+            "shard-0002-of-0003.shard",
+        ],
     );
     std::fs::remove_file(&dup).unwrap();
 
@@ -229,9 +227,9 @@ fn killed_map_resumes_to_the_bytes_of_an_uninterrupted_run() {
     // Big enough to take a few seconds (cost grows like 1/Ω: start low).
     let grid = [
         "--omega",
-        "0.05:4:500",
+        "0.02:4:1500",
         "--kappa",
-        "0:1:300",
+        "0:1:800",
         "--zeta",
         "0.05",
         "--no-plots",
@@ -263,10 +261,17 @@ fn killed_map_resumes_to_the_bytes_of_an_uninterrupted_run() {
         }
         std::thread::sleep(std::time::Duration::from_millis(5));
     }
+    assert!(
+        child.try_wait().unwrap().is_none(),
+        "the map finished before it could be killed: enlarge the grid"
+    );
     child.kill().unwrap(); // SIGKILL
     child.wait().unwrap();
     assert!(seen >= 8, "no chunks seen before the kill");
-    assert!(!out.join("map.json").exists(), "no output from a killed run");
+    assert!(
+        !out.join("map.json").exists(),
+        "no output from a killed run"
+    );
     let rerun = run(&[&["map"][..], &grid, &["--out"]].concat(), &[&out]);
     ok(&rerun);
     let err = String::from_utf8_lossy(&rerun.stderr);
