@@ -7,3 +7,4 @@ pub use strutt_ode as ode;
 pub use strutt_floquet as floquet;
 pub use strutt_map as map;
 pub use strutt_sim as sim;
+pub use strutt_hb as hb;

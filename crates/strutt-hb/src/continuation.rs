@@ -355,8 +355,9 @@ impl<'a, Q: ContinuationProblem> Driver<'a, Q> {
             self.a[i * (n + 1)..i * (n + 1) + n].copy_from_slice(&self.jz[i * n..(i + 1) * n]);
             self.a[i * (n + 1) + n] = self.jp[i];
         }
-        for j in 0..=n {
-            self.a[n * (n + 1) + j] = self.w[j] * t[j];
+        let last = &mut self.a[n * (n + 1)..];
+        for ((a, w), t) in last.iter_mut().zip(&self.w).zip(t) {
+            *a = w * t;
         }
     }
 
@@ -451,7 +452,15 @@ impl<'a, Q: ContinuationProblem> Driver<'a, Q> {
             .map(|(a, b)| a + sigma * b)
             .collect();
         let its = self.correct(&mut u, &base.t)?;
-        let t = self.tangent(&u, &base.t)?;
+        // The corrector's convergence test left the bordered matrix at the converged point
+        // (row W·base.t) in `self.a`: the tangent needs only its factorisation.
+        let n = self.n;
+        let mut t = vec![0.0; n + 1];
+        t[n] = 1.0;
+        if !self.lu.solve(&self.a, &mut t) {
+            return None;
+        }
+        self.normalise(&mut t);
         Some((u, t, its))
     }
 

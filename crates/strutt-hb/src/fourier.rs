@@ -75,9 +75,10 @@ pub fn rms_about_mean(z: &[f64]) -> f64 {
 /// Minimum number of grid samples per period.
 pub const MIN_SAMPLES: usize = 64;
 /// Default grid samples per retained harmonic. Two samples per harmonic resolve every
-/// extremum of a degree-H polynomial on average; 8 leave margin, and intervals without a
-/// sign change but with an extremum of x are checked by Newton on x' as well.
-pub const SAMPLES_PER_HARMONIC: usize = 8;
+/// extremum of a degree-H polynomial on average; 4 leave margin, and intervals without a
+/// sign change but with an extremum of x that could reach the level (bounded by
+/// max|x''| δ²/8) are checked by Newton on x' as well.
+pub const SAMPLES_PER_HARMONIC: usize = 4;
 /// Root tolerance in θ (rad): far below any physical time scale, above the rounding floor
 /// of the Newton step near an extremum.
 const ROOT_TOL: f64 = 1e-14;
@@ -95,6 +96,7 @@ pub struct Grid {
     pub x: Vec<f64>,
     /// dx/dθ(θ_i), filled by [`Grid::sample`].
     pub dx: Vec<f64>,
+    coef: Vec<[f64; 4]>,
 }
 
 impl Grid {
@@ -119,6 +121,7 @@ impl Grid {
             sin,
             x: vec![0.0; m],
             dx: vec![0.0; m],
+            coef: Vec::with_capacity(h),
         }
     }
 
@@ -142,17 +145,25 @@ impl Grid {
     pub fn sample(&mut self, z: &[f64]) {
         debug_assert_eq!(z.len(), dim(self.h));
         let h = self.h;
+        // De-interleave once: a_k, b_k, k a_k, k b_k (contiguous, bounds-check-free loop).
+        self.coef.clear();
+        for k in 1..=h {
+            let (a, b) = (z[cos_index(k)], z[sin_index(k)]);
+            self.coef.push([a, b, k as f64 * a, k as f64 * b]);
+        }
         for i in 0..self.m {
-            let (cr, sr) = (&self.cos[i * h..(i + 1) * h], &self.sin[i * h..(i + 1) * h]);
-            let (mut x, mut dx) = (z[0], 0.0);
-            for k in 1..=h {
-                let (a, b) = (z[cos_index(k)], z[sin_index(k)]);
-                let (c, s) = (cr[k - 1], sr[k - 1]);
-                x += a * c + b * s;
-                dx += k as f64 * (b * c - a * s);
+            let cr = &self.cos[i * h..(i + 1) * h];
+            let sr = &self.sin[i * h..(i + 1) * h];
+            // x = a₀ + Σ a_k c_k + b_k s_k,  dx = Σ k (b_k c_k − a_k s_k)
+            let (mut x0, mut x1, mut d0, mut d1) = (z[0], 0.0, 0.0, 0.0);
+            for ((c, s), q) in cr.iter().zip(sr).zip(&self.coef) {
+                x0 += q[0] * c;
+                x1 += q[1] * s;
+                d0 += q[3] * c;
+                d1 -= q[2] * s;
             }
-            self.x[i] = x;
-            self.dx[i] = dx;
+            self.x[i] = x0 + x1;
+            self.dx[i] = d0 + d1;
         }
     }
 

@@ -97,7 +97,7 @@ pub struct FrcOptions {
     pub newton: NewtonOptions,
     /// Floquet options.
     pub floquet: FloquetOptions,
-    /// Points of the zero-backlash (linear) curve overlaid when b > 0 (default 200; 0: none).
+    /// Points of the zero-backlash (linear) curve overlaid when b > 0 (default 120).
     pub linear_points: usize,
 }
 
@@ -155,7 +155,7 @@ impl FrcOptions {
 }
 
 /// Default number of points of the overlaid zero-backlash curve.
-pub const DEFAULT_LINEAR_POINTS: usize = 200;
+pub const DEFAULT_LINEAR_POINTS: usize = 120;
 /// Default starting H of the automatic choice for the backlash curve.
 pub const AUTO_START_BACKLASH: usize = 10;
 /// Growth factor of H between automatic passes.

@@ -156,9 +156,9 @@ fn gauss_legendre(n: usize) -> (Vec<f64>, Vec<f64>) {
 const GL_NODES: usize = 16;
 
 /// ⟨k f(x)⟩ = (1/2π) ∫ k(θ) f(x(θ)) dθ by composite 16-point Gauss–Legendre on each contact
-/// piece (the integrand is smooth there), with sub-intervals of at most 12 / (H + J) rad:
+/// piece (the integrand is smooth there), with sub-intervals of at most 16 / (H + J) rad:
 /// n-point Gauss–Legendre integrates e^{iωt} on [−1, 1] with error ≈ (eω / 4n)^{2n}, which
-/// for n = 16 and ω = (H + J)·L/2 ≤ 6 is below 1e-18, so the trigonometric polynomial of
+/// for n = 16 and ω = (H + J)·L/2 ≤ 8 is ≈ 1e-15, so the trigonometric polynomial of
 /// degree H + J is integrated to rounding. Independent
 /// of the closed-form coefficients used by the residual.
 pub fn mean_force(hb: &HarmonicBalance, z: &[f64]) -> f64 {
@@ -171,7 +171,7 @@ pub fn mean_force(hb: &HarmonicBalance, z: &[f64]) -> f64 {
             continue;
         }
         let len = piece.end - piece.start;
-        let m = ((len * degree / 12.0).ceil() as usize).max(1);
+        let m = ((len * degree / 16.0).ceil() as usize).max(1);
         let hl = len / m as f64;
         for j in 0..m {
             let c = piece.start + (j as f64 + 0.5) * hl;
@@ -231,8 +231,7 @@ pub fn analyze_orbit(
         hb.pieces()
             .iter()
             .filter(|p| p.region == c)
-            .map(|p| p.end - p.start)
-            .sum::<f64>()
+            .fold(0.0, |acc, p| acc + (p.end - p.start))
             / two_pi
     };
     let (separated_fraction, back_contact_fraction) =
@@ -292,7 +291,7 @@ pub fn analyze_orbit(
 }
 
 /// Options of a single-point response.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ResponseOptions {
     /// Number of harmonics (default: automatic, [`Harmonics::auto_for`]).
@@ -301,16 +300,6 @@ pub struct ResponseOptions {
     pub newton: NewtonOptions,
     /// Floquet options.
     pub floquet: FloquetOptions,
-}
-
-impl Default for ResponseOptions {
-    fn default() -> Self {
-        ResponseOptions {
-            harmonics: None,
-            newton: NewtonOptions::default(),
-            floquet: FloquetOptions::default(),
-        }
-    }
 }
 
 /// The periodic response at `params.omega`: Newton from the full-contact (linear) orbit

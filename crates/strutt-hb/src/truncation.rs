@@ -34,7 +34,7 @@ pub enum Harmonics {
 /// Default tolerance of the automatic H for the linear (b = 0) drive.
 pub const LINEAR_TOLERANCE: f64 = 1e-12;
 /// Default tolerance of the automatic H with backlash (impacts: algebraic decay).
-pub const BACKLASH_TOLERANCE: f64 = 2e-3;
+pub const BACKLASH_TOLERANCE: f64 = 1e-4;
 /// Default smallest automatic H.
 pub const AUTO_MIN: usize = 3;
 /// Default largest automatic H.

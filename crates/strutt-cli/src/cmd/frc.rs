@@ -1,15 +1,364 @@
-//! `strutt frc` (placeholder until its solver lands; exits 2 with a clear message).
-use crate::common::CliError;
+//! `strutt frc`: frequency-response curve by pseudo-arclength continuation of harmonic
+//! balance, with stability, folds, period doublings and grazing.
+use crate::common::{CaseArgs, CliError, Provenance, default_out, to_json, write_atomic};
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+use strutt_hb::{Frc, FrcOptions, Harmonics, frequency_response};
+use strutt_plot::{
+    Chart, LegendPosition, LineChart, LineStyle, Marker, MarkerShape, Series, VLine,
+};
 
-/// Arguments of `strutt frc`.
+/// Frequency-response curve over an Ω range (pseudo-arclength continuation).
+///
+/// Continues the harmonic-balance orbit of x'' + 2ζx' + k(Ωτ) f(x) = F̄ + Σ η_n n²Ω² sin(…)
+/// in (coefficients, Ω) from --omega-min to --omega-max, following it around folds. Every
+/// point carries its Floquet stability (the linearisation about the orbit, teeth separated
+/// where |x| ≤ b), its contact state and its harmonics. Folds (jump frequencies of a sweep),
+/// period doublings (a multiplier through −1) and grazing (min x = b: contact loss begins;
+/// min x = −b: back-side contact begins) are located and refined.
+///
+/// Writes into --out (default reports/out/<case>/frc):
+///   branch.json        points (omega, amplitude = half peak-to-peak, xmax, xmin, rms, stable,
+///                      multipliers, contact, harmonics, …), folds, period_doublings,
+///                      grazing, outcome, complete, the zero-backlash curve, parameters,
+///                      options and version
+///   frc.svg/.png       amplitude vs Ω: stable solid, unstable dashed, folds ▲, period
+///                      doublings ◆, grazing ●; the zero-backlash curve dotted when b > 0
+///   frc_extremes.svg/.png  xmax and xmin vs Ω with the flank positions ±b
+/// A run that ends early (step too small, Newton failure) still writes what it computed,
+/// with "complete": false, and exits 3.
+///
+/// Examples:
+///   strutt frc --zeta 0.05 --kappa 0.2 --fbar 0.1 --eta 0.05 --backlash 1 --omega 1 \
+///              --omega-min 0.3 --omega-max 3 --harmonics 15
+///   strutt frc my_case.toml            (Ω range and H from its [frc] table)
 #[derive(Debug, clap::Args)]
+#[command(verbatim_doc_comment)]
 pub struct Args {
-    /// Remaining arguments (ignored until the command is built).
-    #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
-    rest: Vec<String>,
+    #[command(flatten)]
+    case: CaseArgs,
+    /// Lower end of the Ω range (the continuation starts here); default [frc].omega_min.
+    #[arg(long, value_name = "A")]
+    omega_min: Option<f64>,
+    /// Upper end of the Ω range; default [frc].omega_max.
+    #[arg(long, value_name = "B")]
+    omega_max: Option<f64>,
+    /// Number of harmonics H (default [frc].harmonics, else automatic: H grown ×1.5 until
+    /// the largest estimated truncation error along the curve is below 1e-4 with backlash,
+    /// 1e-12 without).
+    #[arg(long, value_name = "H")]
+    harmonics: Option<usize>,
+    /// Output directory (default reports/out/<case>/frc).
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Print branch.json to stdout as well as writing it.
+    #[arg(long)]
+    json: bool,
+    /// Skip the SVG/PNG charts (write branch.json only; for scripts and timing).
+    #[arg(long)]
+    no_charts: bool,
+}
+
+#[derive(Serialize)]
+struct Output<'a> {
+    #[serde(flatten)]
+    provenance: Provenance<'a>,
+    #[serde(flatten)]
+    frc: &'a Frc,
+    /// Wall time of the computation (ms).
+    compute_ms: f64,
 }
 
 /// Run.
-pub fn run(_args: Args) -> Result<u8, CliError> {
-    Err(CliError::Unavailable("frc"))
+pub fn run(args: Args) -> Result<u8, CliError> {
+    let case = args.case.resolve()?;
+    let study = case.file.frc.clone().unwrap_or_default();
+    let omega_min = args.omega_min.or(study.omega_min).ok_or_else(|| {
+        CliError::Input("missing `--omega-min` (or `omega_min` in the case's [frc] table)".into())
+    })?;
+    let omega_max = args.omega_max.or(study.omega_max).ok_or_else(|| {
+        CliError::Input("missing `--omega-max` (or `omega_max` in the case's [frc] table)".into())
+    })?;
+    let mut opts = FrcOptions::new(&case.params, omega_min, omega_max);
+    if let Some(h) = args.harmonics.or(study.harmonics) {
+        opts.harmonics = Harmonics::Fixed(h);
+    }
+    opts.validate().map_err(|e| {
+        CliError::Input(
+            e.to_string()
+                .replace("`omega_min`", "`--omega-min`")
+                .replace("`omega_max`", "`--omega-max`")
+                .replace("`harmonics`", "`--harmonics`"),
+        )
+    })?;
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| default_out(&case, "frc"));
+    let t0 = std::time::Instant::now();
+    let frc = frequency_response(&case.params, &opts).map_err(|e| match e {
+        strutt_hb::HbError::InvalidOption { .. } | strutt_hb::HbError::Params(_) => {
+            CliError::Input(e.to_string())
+        }
+        _ => CliError::Numerical(e.to_string()),
+    })?;
+    let compute_ms = t0.elapsed().as_secs_f64() * 1e3;
+    let doc = Output {
+        provenance: Provenance::of(&case, &args.case),
+        frc: &frc,
+        compute_ms,
+    };
+    let json = to_json(&doc)?;
+    write_atomic(&out.join("branch.json"), json.as_bytes())?;
+    if !args.no_charts {
+        let title = format!("{} — frequency response (H = {})", case.name, frc.harmonics);
+        save(
+            &amplitude_chart(&frc, &title, case.params.backlash),
+            &out.join("frc"),
+        )?;
+        save(
+            &extremes_chart(
+                &frc,
+                &format!("{} — extremes of x", case.name),
+                case.params.backlash,
+            ),
+            &out.join("frc_extremes"),
+        )?;
+    }
+    if args.json {
+        print!("{json}");
+    } else {
+        print!("{}", summary(&frc, &out, compute_ms));
+    }
+    if frc.complete {
+        Ok(0)
+    } else {
+        eprintln!(
+            "warning: the curve is incomplete ({:?}); what was computed is in {}",
+            frc.outcome,
+            out.display()
+        );
+        Ok(3)
+    }
+}
+
+fn save(chart: &Chart, stem: &Path) -> Result<(), CliError> {
+    let (w, h) = chart.default_size();
+    strutt_plot::save(chart, stem, w, h)
+        .map_err(|e| CliError::Io(format!("cannot write {}: {e}", stem.display())))
+}
+
+/// Series of one quantity along the branch, split into stable (solid) and unstable (dashed)
+/// runs; the refined folds and period doublings are the run boundaries.
+fn stability_runs(
+    frc: &Frc,
+    y: fn(&strutt_hb::FrcPoint) -> f64,
+    color: usize,
+    label: &str,
+) -> Vec<Series> {
+    let mut pts: Vec<(f64, f64, f64, bool)> = frc
+        .points
+        .iter()
+        .map(|p| (p.s, p.omega, y(p), p.stable))
+        .collect();
+    for e in frc.folds.iter().chain(&frc.period_doublings) {
+        pts.push((e.point.s, e.point.omega, y(&e.point), e.point.stable));
+    }
+    pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut out: Vec<Series> = Vec::new();
+    let (mut named_stable, mut named_unstable) = (false, false);
+    let mut i = 0;
+    while i < pts.len() {
+        let stable = pts[i].3;
+        let mut run = vec![(pts[i].1, pts[i].2)];
+        let mut j = i + 1;
+        while j < pts.len() && pts[j].3 == stable {
+            run.push((pts[j].1, pts[j].2));
+            j += 1;
+        }
+        if j < pts.len() {
+            // Share the boundary point so the curve has no gap.
+            run.push((pts[j].1, pts[j].2));
+        }
+        let name = if stable && !named_stable {
+            named_stable = true;
+            format!("{label} stable")
+        } else if !stable && !named_unstable {
+            named_unstable = true;
+            format!("{label} unstable")
+        } else {
+            String::new()
+        };
+        out.push(Series {
+            name,
+            points: run,
+            style: if stable {
+                LineStyle::Solid
+            } else {
+                LineStyle::Dashed
+            },
+            color: Some(color),
+        });
+        i = j;
+    }
+    out
+}
+
+fn event_markers(frc: &Frc, y: fn(&strutt_hb::FrcPoint) -> f64) -> Vec<Marker> {
+    let mut m = Vec::new();
+    for e in &frc.folds {
+        m.push(Marker {
+            x: e.point.omega,
+            y: y(&e.point),
+            label: Some(format!("fold Ω={:.4}", e.point.omega)),
+            shape: MarkerShape::Triangle,
+            color: Some(4),
+        });
+    }
+    for e in &frc.period_doublings {
+        m.push(Marker {
+            x: e.point.omega,
+            y: y(&e.point),
+            label: Some(format!("PD Ω={:.4}", e.point.omega)),
+            shape: MarkerShape::Diamond,
+            color: Some(6),
+        });
+    }
+    for e in &frc.grazing {
+        m.push(Marker {
+            x: e.point.omega,
+            y: y(&e.point),
+            label: None,
+            shape: MarkerShape::Circle,
+            color: Some(2),
+        });
+    }
+    m
+}
+
+fn amplitude_chart(frc: &Frc, title: &str, b: f64) -> Chart {
+    // The zero-backlash curve first, so the backlash branch is drawn over it.
+    let mut series = Vec::new();
+    if !frc.linear.is_empty() {
+        series.push(Series {
+            name: "zero backlash".into(),
+            points: frc.linear.iter().map(|p| (p.omega, p.amplitude)).collect(),
+            style: LineStyle::Dotted,
+            color: Some(1),
+        });
+    }
+    let label = if b > 0.0 { "backlash" } else { "response" };
+    series.extend(stability_runs(frc, |p| p.amplitude, 0, label));
+    Chart::Line(LineChart {
+        title: title.into(),
+        x_label: "Ω = ω_e / ω_n".into(),
+        y_label: "amplitude (max x − min x)/2".into(),
+        x_range: Some((frc.options.omega_min, frc.options.omega_max)),
+        series,
+        markers: event_markers(frc, |p| p.amplitude),
+        legend: LegendPosition::Auto,
+        ..Default::default()
+    })
+}
+
+fn extremes_chart(frc: &Frc, title: &str, b: f64) -> Chart {
+    let mut series = Vec::new();
+    if !frc.linear.is_empty() {
+        series.push(Series {
+            name: "zero backlash".into(),
+            points: frc.linear.iter().map(|p| (p.omega, p.xmax)).collect(),
+            style: LineStyle::Dotted,
+            color: Some(1),
+        });
+        series.push(Series {
+            name: String::new(),
+            points: frc.linear.iter().map(|p| (p.omega, p.xmin)).collect(),
+            style: LineStyle::Dotted,
+            color: Some(1),
+        });
+    }
+    series.extend(stability_runs(frc, |p| p.xmax, 0, "max x"));
+    series.extend(stability_runs(frc, |p| p.xmin, 3, "min x"));
+    if b > 0.0 {
+        let (w0, w1) = (frc.options.omega_min, frc.options.omega_max);
+        for (name, y) in [("x = b (contact loss)", b), ("x = −b (back contact)", -b)] {
+            series.push(Series {
+                name: name.into(),
+                points: vec![(w0, y), (w1, y)],
+                style: LineStyle::Dashed,
+                color: Some(6),
+            });
+        }
+    }
+    let mut markers = event_markers(frc, |p| p.xmax);
+    for e in &frc.grazing {
+        markers.push(Marker {
+            x: e.point.omega,
+            y: e.point.xmin,
+            label: Some(format!("grazing Ω={:.4}", e.point.omega)),
+            shape: MarkerShape::Circle,
+            color: Some(2),
+        });
+    }
+    markers.retain(|m| m.shape != MarkerShape::Circle || m.label.is_some());
+    Chart::Line(LineChart {
+        title: title.into(),
+        x_label: "Ω = ω_e / ω_n".into(),
+        y_label: "x (dynamic transmission error / l_c)".into(),
+        x_range: Some((frc.options.omega_min, frc.options.omega_max)),
+        series,
+        markers,
+        vlines: Vec::<VLine>::new(),
+        legend: LegendPosition::Auto,
+        ..Default::default()
+    })
+}
+
+fn summary(frc: &Frc, out: &Path, ms: f64) -> String {
+    use std::fmt::Write;
+    let mut s = String::new();
+    let n = frc.points.len();
+    let unstable = frc.points.iter().filter(|p| !p.stable).count();
+    let _ = writeln!(
+        s,
+        "frequency response: {n} points ({unstable} unstable), H = {}, {:?}, {ms:.1} ms",
+        frc.harmonics, frc.outcome
+    );
+    for e in &frc.folds {
+        let _ = writeln!(
+            s,
+            "  fold              Ω = {:.8}  amplitude {:.6}",
+            e.point.omega, e.point.amplitude
+        );
+    }
+    for e in &frc.period_doublings {
+        let _ = writeln!(
+            s,
+            "  period doubling   Ω = {:.8}  amplitude {:.6}",
+            e.point.omega, e.point.amplitude
+        );
+    }
+    for e in &frc.grazing {
+        let _ = writeln!(
+            s,
+            "  grazing ({})  Ω = {:.8}  min x {:.6}",
+            match e.grazing {
+                Some(strutt_hb::GrazingKind::BackContact) => "back   ",
+                _ => "contact",
+            },
+            e.point.omega,
+            e.point.xmin
+        );
+    }
+    let _ = writeln!(
+        s,
+        "checks: max |⟨k f(x)⟩ − F̄| {:.1e}, max Liouville {:.1e}, max truncation {:.1e}",
+        frc.max_mean_force_residual, frc.max_liouville_residual, frc.max_truncation_error
+    );
+    let _ = writeln!(
+        s,
+        "wrote {}/branch.json, frc.svg/.png, frc_extremes.svg/.png",
+        out.display()
+    );
+    s
 }

@@ -1,15 +1,152 @@
-//! `strutt response` (placeholder until its solver lands; exits 2 with a clear message).
-use crate::common::CliError;
+//! `strutt response`: the periodic steady state at one operating point by harmonic balance.
+use crate::common::{CaseArgs, CliError, Provenance, to_json};
+use serde::Serialize;
+use strutt_hb::{Harmonics, PeriodicResponse, ResponseOptions, periodic_response};
 
-/// Arguments of `strutt response`.
+/// Periodic steady-state response at one operating point (harmonic balance, Newton).
+///
+/// Solves x'' + 2ζx' + k(Ωτ) f(x) = F̄ + Σ η_n n²Ω² sin(nΩτ + ψ_n) for the periodic orbit
+/// x(τ) = a₀ + Σ_{k≤H} (a_k cos kΩτ + b_k sin kΩτ), starting Newton from the orbit with the
+/// teeth in contact all period. With backlash, the dead-zone force is integrated exactly
+/// between the located switching times x = ±b. Prints mean, min, max, peak-to-peak, RMS
+/// about the mean, harmonic amplitudes, contact state (no impact / single-sided impact =
+/// tooth separation / double-sided impact = back-side contact) with the separated fraction
+/// of the period, and the Floquet multipliers and verdict of the orbit, plus two checks:
+/// the mean-force identity ⟨k f(x)⟩ = F̄ and the Liouville residual of the monodromy.
+///
+/// Between the folds of a backlash curve several orbits coexist at one Ω; this command
+/// returns the one reached from the full-contact orbit — run `strutt frc` to see them all.
+///
+/// Examples:
+///   strutt response --zeta 0.05 --kappa 0.2 --omega 0.75 --fbar 0.1 --eta 0.05 --backlash 1
+///   strutt response reports/cases/baseline.toml --json
 #[derive(Debug, clap::Args)]
+#[command(verbatim_doc_comment)]
 pub struct Args {
-    /// Remaining arguments (ignored until the command is built).
-    #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
-    rest: Vec<String>,
+    #[command(flatten)]
+    case: CaseArgs,
+    /// Number of harmonics H (default: [frc].harmonics of the case, else automatic: grown
+    /// until the estimated relative truncation error is below 1e-12 without backlash,
+    /// 1e-4 with backlash).
+    #[arg(long, value_name = "H")]
+    harmonics: Option<usize>,
+    /// Samples of the orbit over one period in the JSON output.
+    #[arg(long, default_value_t = 128, value_name = "N")]
+    samples: usize,
+    /// Print JSON (parameters, options, response and sampled orbit) instead of a table.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Serialize)]
+struct Output<'a> {
+    #[serde(flatten)]
+    provenance: Provenance<'a>,
+    options: &'a ResponseOptions,
+    response: &'a PeriodicResponse,
+    /// Orbit samples [τ, x, x'] over one period.
+    orbit: Vec<[f64; 3]>,
 }
 
 /// Run.
-pub fn run(_args: Args) -> Result<u8, CliError> {
-    Err(CliError::Unavailable("response"))
+pub fn run(args: Args) -> Result<u8, CliError> {
+    let case = args.case.resolve()?;
+    if args.samples == 0 || args.samples > 100_000 {
+        return Err(CliError::Input(format!(
+            "invalid `--samples` = {}: must be in [1, 100000]",
+            args.samples
+        )));
+    }
+    let fixed = args
+        .harmonics
+        .or(case.file.frc.as_ref().and_then(|f| f.harmonics));
+    let opts = ResponseOptions {
+        harmonics: fixed.map(Harmonics::Fixed),
+        ..Default::default()
+    };
+    if let Some(h) = opts.harmonics {
+        h.validate()
+            .map_err(|e| CliError::Input(e.to_string().replace("`harmonics`", "`--harmonics`")))?;
+    }
+    let r = periodic_response(&case.params, &opts).map_err(|e| match e {
+        strutt_hb::HbError::InvalidOption { .. } | strutt_hb::HbError::Params(_) => {
+            CliError::Input(e.to_string())
+        }
+        _ => CliError::Numerical(e.to_string()),
+    })?;
+    if args.json {
+        let out = Output {
+            provenance: Provenance::of(&case, &args.case),
+            options: &opts,
+            response: &r,
+            orbit: r.orbit(args.samples),
+        };
+        print!("{}", to_json(&out)?);
+        return Ok(0);
+    }
+    print!("{}", table(&case.name, &case.params, &r));
+    Ok(0)
+}
+
+fn table(name: &str, p: &strutt_model::Params, r: &PeriodicResponse) -> String {
+    use std::fmt::Write;
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "case: {name}   Ω = {}   b = {}   H = {}",
+        r.omega, p.backlash, r.harmonics
+    );
+    let _ = writeln!(s, "periodic response (harmonic balance)");
+    let _ = writeln!(s, "  mean            {:>14.8}", r.mean);
+    let _ = writeln!(s, "  min / max       {:>14.8} / {:.8}", r.min, r.max);
+    let _ = writeln!(
+        s,
+        "  peak-to-peak    {:>14.8}   (amplitude {:.8})",
+        r.peak_to_peak, r.amplitude
+    );
+    let _ = writeln!(s, "  RMS about mean  {:>14.8}", r.rms);
+    let contact = match r.contact {
+        strutt_hb::ContactState::NoImpact => "no impact (teeth always in contact)",
+        strutt_hb::ContactState::SingleSided => "single-sided impact (tooth separation)",
+        strutt_hb::ContactState::DoubleSided => "double-sided impact (back-side contact)",
+    };
+    let _ = writeln!(s, "  contact         {contact}");
+    let _ = writeln!(
+        s,
+        "  separated       {:.4} of the period   back contact {:.4}",
+        r.separated_fraction, r.back_contact_fraction
+    );
+    let _ = writeln!(s, "  harmonics (amplitude, phase rad):");
+    for h in r.harmonic_amplitudes.iter().take(8) {
+        let _ = writeln!(
+            s,
+            "    {:>2}Ω  {:>12.4e}  {:>8.4}",
+            h.order, h.amplitude, h.phase
+        );
+    }
+    if r.harmonic_amplitudes.len() > 8 {
+        let _ = writeln!(
+            s,
+            "    … {} more in --json",
+            r.harmonic_amplitudes.len() - 8
+        );
+    }
+    let st = &r.stability;
+    let _ = writeln!(
+        s,
+        "stability (Floquet, linearised about the orbit): {}   ρ = {:.8}",
+        if st.stable { "STABLE" } else { "UNSTABLE" },
+        st.spectral_radius
+    );
+    for m in &st.multipliers {
+        let _ = writeln!(s, "  μ = {:+.8} {:+.8}i", m[0], m[1]);
+    }
+    if !st.stable {
+        let _ = writeln!(s, "  instability: {:?}", st.instability);
+    }
+    let _ = writeln!(s, "checks");
+    let _ = writeln!(s, "  |⟨k f(x)⟩ − F̄|          {:.2e}", r.mean_force_residual);
+    let _ = writeln!(s, "  Liouville residual      {:.2e}", st.liouville_residual);
+    let _ = writeln!(s, "  truncation error (rel.) {:.2e}", r.truncation_error);
+    s
 }
