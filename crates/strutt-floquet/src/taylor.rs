@@ -29,6 +29,9 @@ pub(crate) const P_MAX: usize = 56;
 /// accidentally small early terms).
 const P_MIN: usize = 8;
 
+/// Relative size (to the step budget) below which a Taylor coefficient of q is dropped.
+const Q_NEGLIGIBLE: f64 = 1e-6;
+
 /// 2×2 product a·b.
 #[inline]
 pub(crate) fn mul(a: &M2, b: &M2) -> M2 {
@@ -85,62 +88,71 @@ pub(crate) fn taylor_step(
         let (s, c) = (j * omega * tau0 + hm.phase).sin_cos();
         let cyc = [c, -s, -c, s];
         let mut t = hm.amplitude * h2;
+        // Terms past the peak (m ≥ θ) decrease factorially; once below `negligible` they
+        // change no Y_m above the step budget and are dropped.
+        let negligible = Q_NEGLIGIBLE * eps;
         for (m, qm) in q.iter_mut().enumerate() {
             *qm += t * cyc[m & 3];
             t *= theta / (m + 1) as f64;
+            if t.abs() < negligible && m as f64 >= theta {
+                break;
+            }
         }
     }
-    // Column a: y(0) = 1, y'(0) = 0; column b: y(0) = 0, y'(0) = 1 (dy/ds = h).
-    let mut ya = [0.0f64; P_MAX + 2];
-    let mut yb = [0.0f64; P_MAX + 2];
-    ya[0] = 1.0;
-    yb[1] = h;
+    // Column a: y(0) = 1, y'(0) = 0; column b: y(0) = 0, y'(0) = 1 (dy/ds = h). The two
+    // columns are stored as pairs so that one (SIMD) operation advances both.
+    let mut y = [[0.0f64; 2]; P_MAX + 2];
+    y[0] = [1.0, 0.0];
+    y[1] = [0.0, h];
     let inv_h = 1.0 / h;
-    let (mut sa, mut sb) = (1.0, h); // Σ Y_m: y(s = 1)
-    let (mut da, mut db) = (0.0, h); // Σ m Y_m: dy/ds(s = 1)
+    let mut sum = [1.0, h]; // Σ Y_m: y(s = 1)
+    let mut dsum = [0.0, h]; // Σ m Y_m: dy/ds(s = 1)
     let mut order = 1;
     for m in 0..P_MAX {
-        // Two partial sums per column for instruction-level parallelism.
-        let (mut a0, mut a1, mut b0, mut b1) = (0.0, 0.0, 0.0, 0.0);
+        // Two partial sums for instruction-level parallelism.
+        let mut acc0 = [0.0f64; 2];
+        let mut acc1 = [0.0f64; 2];
         let mut i = 0;
         while i < m {
-            a0 += q[i] * ya[m - i];
-            b0 += q[i] * yb[m - i];
-            a1 += q[i + 1] * ya[m - i - 1];
-            b1 += q[i + 1] * yb[m - i - 1];
+            let (u, v) = (y[m - i], y[m - i - 1]);
+            acc0[0] += q[i] * u[0];
+            acc0[1] += q[i] * u[1];
+            acc1[0] += q[i + 1] * v[0];
+            acc1[1] += q[i + 1] * v[1];
             i += 2;
         }
         if i == m {
-            a0 += q[m] * ya[0];
-            b0 += q[m] * yb[0];
+            acc0[0] += q[m] * y[0][0];
+            acc0[1] += q[m] * y[0][1];
         }
         let k = m + 2;
         // Y_{m+2} = −(Σ Q_i Y_{m−i}) / ((m+1)(m+2))
         let f = -1.0 / ((m + 1) * (m + 2)) as f64;
-        let (yak, ybk) = ((a0 + a1) * f, (b0 + b1) * f);
-        ya[k] = yak;
-        yb[k] = ybk;
+        let yk = [(acc0[0] + acc1[0]) * f, (acc0[1] + acc1[1]) * f];
+        y[k] = yk;
         let kf = k as f64;
-        sa += yak;
-        sb += ybk;
-        da += kf * yak;
-        db += kf * ybk;
+        sum[0] += yk[0];
+        sum[1] += yk[1];
+        dsum[0] += kf * yk[0];
+        dsum[1] += kf * yk[1];
         order = k;
         if k >= P_MIN {
-            let tail = kf * (yak.abs() + ybk.abs() * inv_h)
-                + (kf - 1.0) * (ya[k - 1].abs() + yb[k - 1].abs() * inv_h);
+            let yp = y[k - 1];
+            let tail = kf * (yk[0].abs() + yk[1].abs() * inv_h)
+                + (kf - 1.0) * (yp[0].abs() + yp[1].abs() * inv_h);
             if tail <= eps {
                 break;
             }
         }
     }
+    let (sa, sb, da, db) = (sum[0], sum[1], dsum[0], dsum[1]);
     ([[sa, sb], [da * inv_h, db * inv_h]], order)
 }
 
 /// Step plan of the Taylor integrator: target scaled step ρ = ω_eff h, where
 /// ω_eff = sqrt(max|q|) + j_max Ω bounds the growth rate of the Taylor coefficients
 /// (natural frequency plus the highest excitation frequency).
-pub(crate) const RHO_TARGET: f64 = 2.5;
+pub(crate) const RHO_TARGET: f64 = 3.5;
 /// Fraction of the tolerance given to truncation (the rest is left for rounding).
 pub(crate) const TRUNCATION_SHARE: f64 = 0.1;
 
