@@ -837,3 +837,75 @@ fn parabola_vertex(x: [f64; 3], y: [f64; 3]) -> Option<(f64, f64)> {
     let ys = y[0] + d01 * (xs - x[0]) + d2 * (xs - x[0]) * (xs - x[1]);
     Some((xs, ys))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The unit circle z² + p² = 1: folds at p = ±1 (z = 0), a closed-form oracle for the
+    /// driver alone.
+    struct Circle;
+    impl ContinuationProblem for Circle {
+        type Point = ();
+        type Error = String;
+        fn dim(&self) -> usize {
+            1
+        }
+        fn residual(&mut self, z: &[f64], p: f64, r: &mut [f64]) {
+            r[0] = z[0] * z[0] + p * p - 1.0;
+        }
+        fn residual_jacobian(
+            &mut self,
+            z: &[f64],
+            p: f64,
+            r: &mut [f64],
+            jz: &mut [f64],
+            jp: &mut [f64],
+        ) {
+            self.residual(z, p, r);
+            jz[0] = 2.0 * z[0];
+            jp[0] = 2.0 * p;
+        }
+        fn evaluate(&mut self, _z: &[f64], _p: f64) -> Result<(), String> {
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn circle_fold_is_refined_and_branch_turns_back() {
+        // From (z, p) = (1, 0) towards p = 2: the branch folds at p = 1 and leaves the
+        // window [0, 2] through p = 0 at z = −1. |dp/ds| ≤ 1e-10 at the refined fold means
+        // |z| ≲ 1e-10 there, so |p − 1| ≲ 1e-20: tolerance 1e-12 on p, 1e-9 on z.
+        let b = continue_branch(
+            &mut Circle,
+            &[1.0],
+            0.0,
+            2.0,
+            &ContinuationOptions::default(),
+        );
+        assert_eq!(b.outcome, Outcome::ReachedEnd);
+        assert_eq!(b.events.len(), 1);
+        let f = &b.events[0];
+        assert_eq!(f.kind, EventKind::Fold);
+        assert!((f.point.p - 1.0).abs() < 1e-12 && f.point.z[0].abs() < 1e-9);
+        let last = b.points.last().unwrap();
+        assert!(last.p.abs() < 1e-10 && (last.z[0] + 1.0).abs() < 1e-9);
+        // Half a circle: s sums the tangent projections of the steps, sin Δα ≈ Δα(1 − Δα²/6)
+        // for the unit circle, so with Δα ≤ ds_max = 0.05 it is π to within ≈ 0.05²/6·π ≈ 1.3e-3.
+        assert!((last.s - std::f64::consts::PI).abs() < 2e-3, "{}", last.s);
+    }
+
+    #[test]
+    fn newton_failure_at_the_start_is_an_outcome() {
+        // No real solution of z² + p² = 1 at p = 2.
+        let b = continue_branch(
+            &mut Circle,
+            &[1.0],
+            2.0,
+            3.0,
+            &ContinuationOptions::default(),
+        );
+        assert_eq!(b.outcome, Outcome::NewtonFailed { omega: 2.0 });
+        assert!(b.points.is_empty());
+    }
+}
