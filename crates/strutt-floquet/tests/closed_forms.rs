@@ -131,7 +131,8 @@ proptest! {
         // half-period one, also < 1e-10.
         let e = analyze(&Params::mathieu(zeta, kappa, omega), &FloquetOptions::default()).unwrap();
         prop_assert!(e.liouville_residual < 1e-10);
-        prop_assert!((e.det / d - 1.0).abs() < 1e-14);
+        // (exact by construction up to exp rounding: relative 2ζT·ε ≲ 4e-14 at ζT ≤ 94)
+        prop_assert!((e.det / d - 1.0).abs() < 1e-13);
     }
 }
 
