@@ -8,32 +8,34 @@ use strutt_plot::{
     Chart, LegendPosition, LineChart, LineStyle, Marker, MarkerShape, Series, VLine,
 };
 
+/// Long help of `strutt frc` (shown by `--help`, after the options).
+const LONG_HELP: &str = "\
+Continues the harmonic-balance orbit of x'' + 2ζx' + k(Ωτ) f(x) = F̄ + Σ η_n n²Ω² sin(…)
+in (coefficients, Ω) from --omega-min to --omega-max, following it around folds. Every
+point carries its Floquet stability (the linearisation about the orbit, teeth separated
+where |x| ≤ b), its contact state and its harmonics. Folds (jump frequencies of a sweep),
+period doublings (a multiplier through −1) and grazing (min x = b: contact loss begins;
+min x = −b: back-side contact begins) are located and refined.
+
+Writes into --out (default reports/out/<case>/frc):
+  branch.json        points (omega, amplitude = half peak-to-peak, xmax, xmin, rms, stable,
+                     multipliers, contact, harmonics, …), folds, period_doublings,
+                     grazing, outcome, complete, the zero-backlash curve, parameters,
+                     options and version
+  frc.svg/.png       amplitude vs Ω: stable solid, unstable dashed, folds ▲, period
+                     doublings ◆, grazing ●; the zero-backlash curve dotted when b > 0
+  frc_extremes.svg/.png  xmax and xmin vs Ω with the flank positions ±b
+A run that ends early (step too small, Newton failure) still writes what it computed,
+with \"complete\": false, and exits 3.
+
+Examples:
+  strutt frc --zeta 0.05 --kappa 0.2 --fbar 0.1 --eta 0.05 --backlash 1 --omega 1 \\
+             --omega-min 0.3 --omega-max 3 --harmonics 15
+  strutt frc my_case.toml            (Ω range and H from its [frc] table)";
+
 /// Frequency-response curve over an Ω range (pseudo-arclength continuation).
-///
-/// Continues the harmonic-balance orbit of x'' + 2ζx' + k(Ωτ) f(x) = F̄ + Σ η_n n²Ω² sin(…)
-/// in (coefficients, Ω) from --omega-min to --omega-max, following it around folds. Every
-/// point carries its Floquet stability (the linearisation about the orbit, teeth separated
-/// where |x| ≤ b), its contact state and its harmonics. Folds (jump frequencies of a sweep),
-/// period doublings (a multiplier through −1) and grazing (min x = b: contact loss begins;
-/// min x = −b: back-side contact begins) are located and refined.
-///
-/// Writes into --out (default reports/out/<case>/frc):
-///   branch.json        points (omega, amplitude = half peak-to-peak, xmax, xmin, rms, stable,
-///                      multipliers, contact, harmonics, …), folds, period_doublings,
-///                      grazing, outcome, complete, the zero-backlash curve, parameters,
-///                      options and version
-///   frc.svg/.png       amplitude vs Ω: stable solid, unstable dashed, folds ▲, period
-///                      doublings ◆, grazing ●; the zero-backlash curve dotted when b > 0
-///   frc_extremes.svg/.png  xmax and xmin vs Ω with the flank positions ±b
-/// A run that ends early (step too small, Newton failure) still writes what it computed,
-/// with "complete": false, and exits 3.
-///
-/// Examples:
-///   strutt frc --zeta 0.05 --kappa 0.2 --fbar 0.1 --eta 0.05 --backlash 1 --omega 1 \
-///              --omega-min 0.3 --omega-max 3 --harmonics 15
-///   strutt frc my_case.toml            (Ω range and H from its [frc] table)
 #[derive(Debug, clap::Args)]
-#[command(verbatim_doc_comment)]
+#[command(after_long_help = LONG_HELP)]
 pub struct Args {
     #[command(flatten)]
     case: CaseArgs,

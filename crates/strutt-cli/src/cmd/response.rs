@@ -3,25 +3,27 @@ use crate::common::{CaseArgs, CliError, Provenance, to_json};
 use serde::Serialize;
 use strutt_hb::{Harmonics, PeriodicResponse, ResponseOptions, periodic_response};
 
+/// Long help of `strutt response` (shown by `--help`, after the options).
+const LONG_HELP: &str = "\
+Solves x'' + 2ζx' + k(Ωτ) f(x) = F̄ + Σ η_n n²Ω² sin(nΩτ + ψ_n) for the periodic orbit
+x(τ) = a₀ + Σ_{k≤H} (a_k cos kΩτ + b_k sin kΩτ), starting Newton from the orbit with the
+teeth in contact all period. With backlash, the dead-zone force is integrated exactly
+between the located switching times x = ±b. Prints mean, min, max, peak-to-peak, RMS
+about the mean, harmonic amplitudes, contact state (no impact / single-sided impact =
+tooth separation / double-sided impact = back-side contact) with the separated fraction
+of the period, and the Floquet multipliers and verdict of the orbit, plus two checks:
+the mean-force identity ⟨k f(x)⟩ = F̄ and the Liouville residual of the monodromy.
+
+Between the folds of a backlash curve several orbits coexist at one Ω; this command
+returns the one reached from the full-contact orbit — run `strutt frc` to see them all.
+
+Examples:
+  strutt response --zeta 0.05 --kappa 0.2 --omega 0.75 --fbar 0.1 --eta 0.05 --backlash 1
+  strutt response reports/cases/baseline.toml --json";
+
 /// Periodic steady-state response at one operating point (harmonic balance, Newton).
-///
-/// Solves x'' + 2ζx' + k(Ωτ) f(x) = F̄ + Σ η_n n²Ω² sin(nΩτ + ψ_n) for the periodic orbit
-/// x(τ) = a₀ + Σ_{k≤H} (a_k cos kΩτ + b_k sin kΩτ), starting Newton from the orbit with the
-/// teeth in contact all period. With backlash, the dead-zone force is integrated exactly
-/// between the located switching times x = ±b. Prints mean, min, max, peak-to-peak, RMS
-/// about the mean, harmonic amplitudes, contact state (no impact / single-sided impact =
-/// tooth separation / double-sided impact = back-side contact) with the separated fraction
-/// of the period, and the Floquet multipliers and verdict of the orbit, plus two checks:
-/// the mean-force identity ⟨k f(x)⟩ = F̄ and the Liouville residual of the monodromy.
-///
-/// Between the folds of a backlash curve several orbits coexist at one Ω; this command
-/// returns the one reached from the full-contact orbit — run `strutt frc` to see them all.
-///
-/// Examples:
-///   strutt response --zeta 0.05 --kappa 0.2 --omega 0.75 --fbar 0.1 --eta 0.05 --backlash 1
-///   strutt response reports/cases/baseline.toml --json
 #[derive(Debug, clap::Args)]
-#[command(verbatim_doc_comment)]
+#[command(after_long_help = LONG_HELP)]
 pub struct Args {
     #[command(flatten)]
     case: CaseArgs,
