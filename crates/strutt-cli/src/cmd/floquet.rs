@@ -1,15 +1,205 @@
-//! `strutt floquet` (placeholder until its solver lands; exits 2 with a clear message).
-use crate::common::CliError;
+//! `strutt floquet`: Floquet multipliers, verdict and margin at one operating point.
+use crate::common::{CaseArgs, CliError, Provenance, to_json};
+use serde::Serialize;
+use strutt_floquet::{
+    FloquetError, FloquetOptions, FloquetResult, Instability, Method, Verdict, analyze,
+    boundary_functions,
+};
 
-/// Arguments of `strutt floquet`.
+/// The teaching part of `strutt floquet --help`.
+const GUIDE: &str = "\
+What it computes:
+  The free vibration of the mesh, x'' + 2ζx' + k(Ωτ)x = 0 (forcing and backlash ignored),
+  is periodic-coefficient with period T = 2π/Ω. Its monodromy Φ(T) maps the state (x, x')
+  at τ = 0 to the state one mesh period later. The eigenvalues μ of Φ are the Floquet
+  multipliers: each period a free-vibration component is multiplied by μ. The exponents
+  λ = ln μ / T are the equivalent growth rates (Re λ < 0: decay) and frequencies (Im λ).
+
+Stability criterion:
+  Stable iff every |μ| < 1, i.e. the spectral radius ρ = max|μ| < 1 (margin 1 − ρ > 0).
+  For this one-degree-of-freedom mesh det Φ = e^{−2ζT} exactly (Liouville), so
+      stable  ⇔  |tr Φ| < 1 + det Φ,
+  and stability is lost only through μ = −1 (flip: period-2T parametric resonance, odd
+  tongues near Ω = 2, 2/3, …) or μ = +1 (divergence: period-T resonance, even tongues near
+  Ω = 1, 1/2, …). Tongue n sits near Ω ≈ 2/n. With ζ = 0 the bounded case |μ| = 1 is
+  reported stable (the Ince–Strutt convention).
+
+Accuracy:
+  The Liouville residual |det Φ / e^{−2ζT} − 1| is an independent accuracy estimate (with
+  the half-period symmetry it is measured on the integrated half period).
+
+Output and exit codes:
+  --json prints one object: the Floquet result (multipliers, exponents, spectral_radius,
+  margin, monodromy, trace, det, liouville_residual, verdict, instability, period, steps,
+  options) with the provenance flattened in (tool, version, case, case_file, params,
+  conversion) and nearest_tongue. Exit 0 for both verdicts (this is an analysis, not a
+  check); 2 on bad input; 3 on numerical failure.
+
+Examples:
+  strutt floquet --zeta 0.05 --kappa 0.3 --omega 1.95
+  strutt floquet reports/cases/baseline.toml --json
+  strutt floquet --zeta 0.01 --kappa 0.2 --omega 1.0 --method rk4 --tolerance 1e-8";
+
+/// Integration method (command-line spelling).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum CliMethod {
+    /// Damping shift to the Hill equation, half-period symmetry, Taylor series (default).
+    HighOrder,
+    /// Classic fixed-step RK4 on the damped equation (the article's method).
+    Rk4,
+}
+
+/// Floquet multipliers, verdict and stability margin of the zero-backlash mesh at one
+/// operating point.
 #[derive(Debug, clap::Args)]
+#[command(after_long_help = GUIDE)]
 pub struct Args {
-    /// Remaining arguments (ignored until the command is built).
-    #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
-    rest: Vec<String>,
+    #[command(flatten)]
+    case: CaseArgs,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    json: bool,
+    /// Integration method.
+    #[arg(long, value_enum, default_value_t = CliMethod::HighOrder)]
+    method: CliMethod,
+    /// Accuracy target of the multipliers, relative to the spectral radius, in [1e-14, 1e-2]
+    /// (default: the case's [floquet] tolerance, else 1e-10).
+    #[arg(long)]
+    tolerance: Option<f64>,
+    /// Force the number of integration steps instead of choosing it from the tolerance.
+    #[arg(long)]
+    steps: Option<usize>,
+}
+
+/// The `--json` object: provenance and result flattened into one object.
+#[derive(Serialize)]
+struct Output<'a> {
+    #[serde(flatten)]
+    provenance: Provenance<'a>,
+    #[serde(flatten)]
+    result: &'a FloquetResult,
+    /// Nearest tongue order n = round(2/Ω) (tongue n sits near Ω ≈ 2/n).
+    nearest_tongue: u64,
+}
+
+fn map_err(e: FloquetError) -> CliError {
+    match e {
+        FloquetError::NonFinite { .. } | FloquetError::Eigen { .. } => {
+            CliError::Numerical(e.to_string())
+        }
+        _ => CliError::Input(e.to_string().replace("invalid `", "invalid `--")),
+    }
 }
 
 /// Run.
-pub fn run(_args: Args) -> Result<u8, CliError> {
-    Err(CliError::Unavailable("floquet"))
+pub fn run(args: Args) -> Result<u8, CliError> {
+    let case = args.case.resolve()?;
+    let tolerance = args
+        .tolerance
+        .or(case.file.floquet.as_ref().and_then(|f| f.tolerance))
+        .unwrap_or(strutt_floquet::DEFAULT_TOLERANCE);
+    let opts = FloquetOptions {
+        method: match args.method {
+            CliMethod::HighOrder => Method::HighOrder,
+            CliMethod::Rk4 => Method::Rk4,
+        },
+        tolerance,
+        steps: args.steps,
+        ..FloquetOptions::default()
+    };
+    opts.validate().map_err(map_err)?;
+    let result = analyze(&case.params, &opts).map_err(map_err)?;
+    let nearest_tongue = nearest_tongue(case.params.omega);
+    if args.json {
+        let out = Output {
+            provenance: Provenance::of(&case, &args.case),
+            result: &result,
+            nearest_tongue,
+        };
+        print!("{}", to_json(&out)?);
+    } else {
+        print!("{}", text(&case, &result, nearest_tongue));
+    }
+    Ok(0)
+}
+
+fn nearest_tongue(omega: f64) -> u64 {
+    ((2.0 / omega).round() as u64).max(1)
+}
+
+fn instability_words(r: &FloquetResult) -> &'static str {
+    match (r.verdict, r.instability) {
+        (Verdict::Stable, _) => {
+            "stable: every free-vibration component decays (|μ| < 1; bounded if ζ = 0)"
+        }
+        (_, Instability::Flip) => {
+            "UNSTABLE, flip: a multiplier passed through −1 — period-2T parametric resonance \
+             (growing response at half the mesh frequency, odd tongue)"
+        }
+        (_, Instability::Divergence) => {
+            "UNSTABLE, divergence: a multiplier passed through +1 — period-T parametric \
+             resonance (growing response at the mesh frequency, even tongue)"
+        }
+        (_, Instability::ComplexPair) => {
+            "UNSTABLE: a complex pair of multipliers left the unit circle"
+        }
+        (_, Instability::None) => "UNSTABLE",
+    }
+}
+
+fn text(case: &strutt_model::Case, r: &FloquetResult, n: u64) -> String {
+    use std::fmt::Write;
+    let p = &case.params;
+    let mut s = String::new();
+    let _ = writeln!(s, "case: {}", case.name);
+    let _ = writeln!(
+        s,
+        "ζ = {}, stiffness {:?}, Ω = {}, T = 2π/Ω = {:.6}",
+        p.zeta, p.stiffness, p.omega, r.period
+    );
+    let _ = writeln!(
+        s,
+        "method {:?}, tolerance {:e}, {} steps",
+        r.options.method, r.options.tolerance, r.steps
+    );
+    let _ = writeln!(
+        s,
+        "Floquet multipliers μ (per period T), exponents λ = ln μ / T:"
+    );
+    for (m, e) in r.multipliers.iter().zip(&r.exponents) {
+        let _ = writeln!(
+            s,
+            "  μ = {:>+.12e} {:>+.12e}i   |μ| = {:.12e}   λ = {:+.6e} {:+.6e}i",
+            m[0],
+            m[1],
+            m[0].hypot(m[1]),
+            e[0],
+            e[1]
+        );
+    }
+    let _ = writeln!(s, "spectral radius ρ = {:.12e}", r.spectral_radius);
+    let _ = writeln!(s, "margin 1 − ρ     = {:+.6e}", r.margin);
+    let (gp, gm) = boundary_functions(r.trace, r.det);
+    let _ = writeln!(
+        s,
+        "tr Φ = {:+.12e}, det Φ = {:.12e}  (stable ⇔ |tr Φ| < 1 + det Φ; g₊ = {:+.3e}, g₋ = {:+.3e})",
+        r.trace, r.det, gp, gm
+    );
+    let _ = writeln!(
+        s,
+        "Liouville residual |det Φ / e^(−2ζT) − 1| = {:.2e}",
+        r.liouville_residual
+    );
+    let _ = writeln!(
+        s,
+        "nearest tongue n = {n} (centre Ω ≈ 2/n = {:.4}; {})",
+        2.0 / n as f64,
+        if n % 2 == 1 {
+            "odd: flip, μ = −1"
+        } else {
+            "even: divergence, μ = +1"
+        }
+    );
+    let _ = writeln!(s, "verdict: {}", instability_words(r));
+    s
 }
