@@ -25,6 +25,7 @@ pub mod resume;
 pub mod roots;
 pub mod shard;
 pub mod spec;
+pub mod stack;
 pub mod tongue;
 
 /// The Floquet kernel: `trace_det` (allocation-free) and the closed-form 2×2 helpers.

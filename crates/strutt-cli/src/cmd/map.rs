@@ -13,6 +13,7 @@ use strutt_map::json::{MapFile, write_json};
 use strutt_map::resume::{self, Checkpoint};
 use strutt_map::shard::{self, CostModel, ShardError, ShardId};
 use strutt_map::spec::{RASTER_BYTES_PER_CELL, y_of};
+use strutt_map::stack::{self as map_stack, StackInput as MapStackInput};
 use strutt_map::tongue::{orders_in, trace_orders};
 use strutt_map::{Axis, FieldNames, MapError, MapSpec, Plane, Raster, StabilityMap, Tongues};
 use strutt_model::Case;
@@ -58,6 +59,12 @@ fn parse_kappa(s: &str) -> Result<KappaArg, String> {
 /// critical κ. Writes map.json and, unless --no-plots, map.svg/png (heat map of the Floquet
 /// exponent) and map_pair.svg/png (undamped and damped maps side by side, Ω × κ only).
 /// The case's [map] section gives default axes; flags override.
+///
+/// With a stack (`--stack PARAM=v1,v2,...` or the case's `[map] stack`), one map per value
+/// on the common grid: OUT/PARAM=VALUE/ holds what a plain `strutt map` writes for that
+/// value, OUT/stack.json the critical κ (or ζ) of every tongue per value, and
+/// OUT/stack_critical.svg/png the summary chart. A stack cannot be sharded (`--shard` with
+/// a stack exits 2) and is not resumed.
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// Case file (TOML, or JSON by extension). Without it, flags give the parameters.
@@ -111,6 +118,12 @@ pub struct Args {
     /// continues from its completed chunks).
     #[arg(long)]
     no_resume: bool,
+    /// A stack of maps over a third parameter: PARAM=v1,v2,... with PARAM one of zeta
+    /// (ζ ≥ 0, Ω × κ maps), contact_ratio (in (1, 2], rectangular stiffness: use an Ω × ζ
+    /// map) or phase (rad, cosine or rectangular stiffness). Overrides the case's
+    /// [map] stack. Not combinable with --shard.
+    #[arg(long, value_name = "PARAM=V1,V2,...", value_parser = MapStackInput::parse, allow_hyphen_values = true)]
+    stack: Option<MapStackInput>,
 }
 
 /// Summary printed with `--json`.
@@ -179,6 +192,11 @@ pub fn canonical_argv(args: &Args) -> Vec<String> {
     push("--tolerance", args.tolerance.map(|x| format!("{x}")));
     if args.no_plots {
         v.push("--no-plots".into());
+    }
+    if let Some(st) = &args.stack {
+        let vals: Vec<String> = st.values.iter().map(|x| format!("{x}")).collect();
+        v.push("--stack".into());
+        v.push(format!("{}={}", st.parameter.key(), vals.join(",")));
     }
     v
 }
@@ -310,6 +328,9 @@ fn shard_error(e: ShardError) -> CliError {
 /// Run: the whole map (in resumable chunks), or one shard of it (`--shard K/N`).
 pub fn run(args: Args) -> Result<u8, CliError> {
     let prepared = prepare(&args)?;
+    if let Some((stack, field)) = stack_of(&args, &prepared) {
+        return run_stack(&args, &prepared, &stack, field);
+    }
     let spec = &prepared.spec;
     let out_dir = args
         .out
@@ -413,15 +434,11 @@ fn write_shard(
 /// the charts and map.json (each atomically, only after all computation succeeded) and print
 /// the summary.
 pub fn finish(args: &Args, prepared: &Prepared, raster: Raster) -> Result<u8, CliError> {
-    let Prepared {
-        case,
-        case_args,
-        spec,
-        has_case,
-        ..
-    } = prepared;
-    let out_dir = args.out.clone().unwrap_or_else(|| default_out(case, "map"));
-    let threads = args.threads;
+    let spec = &prepared.spec;
+    let out_dir = args
+        .out
+        .clone()
+        .unwrap_or_else(|| default_out(&prepared.case, "map"));
     let tongues = if spec.options.trace.enabled {
         let orders = orders_in(spec.x.min, spec.x.max, spec.options.trace.max_order);
         trace_orders(spec, &orders)
@@ -429,6 +446,28 @@ pub fn finish(args: &Args, prepared: &Prepared, raster: Raster) -> Result<u8, Cl
         Tongues::default()
     };
     let map = StabilityMap { raster, tongues };
+    finish_map(args, prepared, map, &out_dir, true)?;
+    Ok(0)
+}
+
+/// Write the charts and map.json of a traced `map` into `out_dir` (each atomically) and,
+/// if `print`, the summary; returns the files written (relative to `out_dir`).
+fn finish_map(
+    args: &Args,
+    prepared: &Prepared,
+    map: StabilityMap,
+    out_dir: &Path,
+    print: bool,
+) -> Result<Vec<String>, CliError> {
+    let Prepared {
+        case,
+        case_args,
+        spec,
+        has_case,
+        ..
+    } = prepared;
+    let out_dir = out_dir.to_path_buf();
+    let threads = args.threads;
     let charts = if args.no_plots {
         None
     } else {
@@ -460,11 +499,14 @@ pub fn finish(args: &Args, prepared: &Prepared, raster: Raster) -> Result<u8, Cl
     write_streamed(&json_path, |w| write_json(w, &file))?;
     files.insert(0, "map.json".into());
 
+    if !print {
+        return Ok(files);
+    }
     let r = &map.raster;
     if args.json {
         let s = Summary {
             out_dir: out_dir.display().to_string(),
-            files,
+            files: files.clone(),
             plane: r.plane,
             shape: [r.omega.len(), r.y.len()],
             stable_fraction: r.stable_fraction(),
@@ -476,7 +518,7 @@ pub fn finish(args: &Args, prepared: &Prepared, raster: Raster) -> Result<u8, Cl
     } else {
         print!("{}", table(case, spec, &map, &out_dir, &files));
     }
-    Ok(0)
+    Ok(files)
 }
 
 /// Heat map of the damped map and, for Ω × κ, the Ince–Strutt pair (undamped companion map
@@ -635,5 +677,162 @@ fn table(case: &Case, spec: &MapSpec, map: &StabilityMap, out: &Path, files: &[S
         );
     }
     let _ = writeln!(s, "wrote {}: {}", out.display(), files.join(", "));
+    s
+}
+
+/// The stack of this invocation, if any (`--stack` overrides the case's `[map] stack`),
+/// with the key that names it in messages.
+fn stack_of(args: &Args, prepared: &Prepared) -> Option<(MapStackInput, &'static str)> {
+    match &args.stack {
+        Some(s) => Some((s.clone(), "--stack")),
+        None => prepared
+            .case
+            .file
+            .map
+            .as_ref()
+            .and_then(|m| m.stack.clone())
+            .map(|s| (s, "map.stack")),
+    }
+}
+
+/// `strutt map` with a stack: validate every map, compute them one after another, then
+/// write OUT/PARAM=VALUE/ (as a plain map), OUT/stack.json and OUT/stack_critical.svg/png.
+fn run_stack(
+    args: &Args,
+    prepared: &Prepared,
+    stack: &MapStackInput,
+    field: &str,
+) -> Result<u8, CliError> {
+    if args.shard.is_some() {
+        return Err(CliError::Input(format!(
+            "`--shard` cannot be used with a stack of maps (`{field}`): run the stack in one \
+             process, or shard each value as its own map"
+        )));
+    }
+    stack.validate(field)?;
+    stack.validate_for(field, &prepared.spec.base.stiffness)?;
+    let specs = map_stack::specs(&prepared.spec, stack).map_err(input)?;
+    let out_dir = args
+        .out
+        .clone()
+        .unwrap_or_else(|| default_out(&prepared.case, "map"));
+
+    let pb = progress((prepared.spec.x.n * specs.len()) as u64, "map stack");
+    let result = strutt_map::in_pool(args.threads, || {
+        map_stack::compute_stack(&prepared.spec, stack, &|| pb.inc(1))
+    })
+    .map_err(input)?
+    .map_err(input)?;
+    pb.finish_and_clear();
+
+    // One sub-directory per value, written by the map command's own output stage.
+    let mut dirs = Vec::with_capacity(specs.len());
+    for ((spec, map), &v) in specs.iter().zip(&result.maps).zip(&result.values) {
+        let mut p = prepared.clone();
+        p.case.params = spec.base.clone();
+        p.spec = spec.clone();
+        let name = map_stack::dir_name(stack.parameter, v);
+        finish_map(args, &p, map.clone(), &out_dir.join(&name), false)?;
+        dirs.push(name);
+    }
+
+    let mut files = Vec::new();
+    if !args.no_plots {
+        let title = format!(
+            "{}: critical {} of each tongue against {}",
+            prepared.case.name,
+            match prepared.spec.kind {
+                Plane::OmegaKappa => "κ",
+                Plane::OmegaZeta => "ζ",
+            },
+            map_stack::parameter_label(stack.parameter)
+        );
+        let chart = map_stack::critical_chart(&result, &title);
+        let path = out_dir.join("stack_critical");
+        let (w, h) = chart.default_size();
+        strutt_plot::save(&chart, &path, w, h)
+            .map_err(|e| CliError::Io(format!("cannot write {}: {e}", path.display())))?;
+        files.push("stack_critical.svg".to_string());
+        files.push("stack_critical.png".to_string());
+    }
+    let spec = &prepared.spec;
+    let doc = serde_json::json!({
+        "tool": "strutt",
+        "version": strutt_model::VERSION,
+        "case": prepared.case.name,
+        "parameter": stack.parameter,
+        "values": result.values,
+        "plane": spec.kind,
+        "omega": spec.x,
+        "y": spec.y,
+        "params": spec.base,
+        "options": spec.options,
+        "maps": dirs.iter().map(|d| format!("{d}/map.json")).collect::<Vec<_>>(),
+        "critical": result.critical,
+    });
+    crate::common::write_atomic(&out_dir.join("stack.json"), to_json(&doc)?.as_bytes())?;
+    files.insert(0, "stack.json".to_string());
+
+    if args.json {
+        let s = serde_json::json!({
+            "out_dir": out_dir.display().to_string(),
+            "files": files,
+            "maps": dirs,
+            "parameter": stack.parameter,
+            "values": result.values,
+            "critical": result.critical,
+        });
+        print!("{}", to_json(&s)?);
+    } else {
+        print!(
+            "{}",
+            stack_table(&result, spec.kind, &out_dir, &dirs, &files)
+        );
+    }
+    Ok(0)
+}
+
+/// The human-readable summary of a stack: critical value per tongue per stacked value.
+fn stack_table(
+    st: &map_stack::MapStack,
+    plane: Plane,
+    out: &Path,
+    dirs: &[String],
+    files: &[String],
+) -> String {
+    use std::fmt::Write as _;
+    let y_sym = match plane {
+        Plane::OmegaKappa => "κ",
+        Plane::OmegaZeta => "ζ",
+    };
+    let mut orders: Vec<u32> = st.critical.iter().flatten().map(|c| c.order).collect();
+    orders.sort_unstable();
+    orders.dedup();
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "stack of {} maps over {}: critical {y_sym} per tongue",
+        st.values.len(),
+        st.parameter.key()
+    );
+    let _ = write!(s, "  {:<16}", st.parameter.key());
+    for n in &orders {
+        let _ = write!(s, " {:<14}", format!("n={n}"));
+    }
+    let _ = writeln!(s);
+    for (v, cs) in st.values.iter().zip(&st.critical) {
+        let _ = write!(s, "  {:<16}", format!("{v}"));
+        for n in &orders {
+            let cell = cs
+                .iter()
+                .find(|c| c.order == *n)
+                .map_or("—".to_string(), |c| format!("{:.8}", c.y));
+            let _ = write!(s, " {cell:<14}");
+        }
+        let _ = writeln!(s);
+    }
+    let mut all: Vec<String> = files.to_vec();
+    all.extend(dirs.iter().map(|d| format!("{d}/")));
+    let _ = writeln!(s, "wrote {}: {}", out.display(), all.join(", "));
     s
 }

@@ -178,6 +178,134 @@ pub struct MapStudy {
     pub kappa: Option<Axis>,
     /// ζ axis (for an Ω × ζ map).
     pub zeta: Option<Axis>,
+    /// A third parameter swept over a stack of maps on the common grid (default: none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stack: Option<MapStack>,
+}
+
+/// The parameter swept by a [`MapStack`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StackParameter {
+    /// Damping ratio ζ ≥ 0 (Ω × κ maps only: on an Ω × ζ map ζ is the y axis).
+    Zeta,
+    /// Contact ratio ε_α ∈ (1, 2] of a rectangular stiffness.
+    ContactRatio,
+    /// Phase φ (rad) of a cosine or rectangular stiffness.
+    Phase,
+}
+
+impl StackParameter {
+    /// The key as written in case files and on the command line.
+    pub fn key(self) -> &'static str {
+        match self {
+            StackParameter::Zeta => "zeta",
+            StackParameter::ContactRatio => "contact_ratio",
+            StackParameter::Phase => "phase",
+        }
+    }
+    /// Parse a key (`zeta`, `contact_ratio`, `phase`).
+    pub fn parse(s: &str) -> Option<Self> {
+        match s.trim() {
+            "zeta" => Some(StackParameter::Zeta),
+            "contact_ratio" => Some(StackParameter::ContactRatio),
+            "phase" => Some(StackParameter::Phase),
+            _ => None,
+        }
+    }
+}
+
+/// `[map] stack = { parameter = "zeta", values = [0.01, 0.05] }`: one map per value.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MapStack {
+    /// The swept parameter.
+    pub parameter: StackParameter,
+    /// Its values, one map each (non-empty, finite, in the parameter's range).
+    pub values: Vec<f64>,
+}
+
+impl MapStack {
+    /// Parse `PARAM=v1,v2,...` (the `--stack` flag); validated separately.
+    pub fn parse(s: &str) -> Result<MapStack, String> {
+        let (p, v) = s
+            .split_once('=')
+            .ok_or_else(|| format!("`{s}`: expected PARAM=v1,v2,... (e.g. zeta=0.01,0.05)"))?;
+        let parameter = StackParameter::parse(p).ok_or_else(|| {
+            format!("`{p}`: unknown stack parameter; expected zeta, contact_ratio or phase")
+        })?;
+        let values = v
+            .split(',')
+            .filter(|t| !t.trim().is_empty())
+            .map(|t| {
+                t.trim()
+                    .parse::<f64>()
+                    .map_err(|_| format!("`{t}` is not a number"))
+            })
+            .collect::<Result<Vec<f64>, String>>()?;
+        let stack = MapStack { parameter, values };
+        stack.validate("--stack").map_err(|e| e.to_string())?;
+        Ok(stack)
+    }
+
+    /// Validate the values (non-empty, finite, ζ ≥ 0, contact ratio in (1, 2]); `field` is
+    /// the key in messages (`map.stack` or `--stack`).
+    pub fn validate(&self, field: &str) -> Result<(), ModelError> {
+        if self.values.is_empty() {
+            return Err(ModelError::OutOfRange {
+                field: format!("{field}.values"),
+                value: "[]".into(),
+                allowed: "a non-empty list".into(),
+            });
+        }
+        for (i, &v) in self.values.iter().enumerate() {
+            let f = format!("{field}.values[{i}]");
+            check::finite(&f, v)?;
+            match self.parameter {
+                StackParameter::Zeta => {
+                    check::non_negative(&f, v)?;
+                }
+                StackParameter::ContactRatio => {
+                    check::in_left_open(&f, v, 1.0, 2.0)?;
+                }
+                StackParameter::Phase => {}
+            }
+        }
+        Ok(())
+    }
+
+    /// Check that the parameter applies to `stiffness` (contact ratio: rectangular; phase:
+    /// cosine or rectangular); the error names `{field}.parameter`.
+    pub fn validate_for(
+        &self,
+        field: &str,
+        stiffness: &crate::MeshStiffness,
+    ) -> Result<(), ModelError> {
+        use crate::MeshStiffness as K;
+        let ok = match self.parameter {
+            StackParameter::Zeta => true,
+            StackParameter::ContactRatio => matches!(stiffness, K::Rectangular { .. }),
+            StackParameter::Phase => {
+                matches!(stiffness, K::Cosine { .. } | K::Rectangular { .. })
+            }
+        };
+        if ok {
+            return Ok(());
+        }
+        let kind = match stiffness {
+            K::Cosine { .. } => "cosine",
+            K::Fourier { .. } => "fourier",
+            K::Rectangular { .. } => "rectangular",
+        };
+        Err(ModelError::OutOfRange {
+            field: format!("{field}.parameter"),
+            value: format!("\"{}\" with a {kind} stiffness", self.parameter.key()),
+            allowed: match self.parameter {
+                StackParameter::ContactRatio => "used with a rectangular stiffness".into(),
+                _ => "used with a cosine or rectangular stiffness".into(),
+            },
+        })
+    }
 }
 
 impl MapStudy {
@@ -207,6 +335,9 @@ impl MapStudy {
                 first: "map.kappa".into(),
                 second: "map.zeta".into(),
             });
+        }
+        if let Some(s) = &self.stack {
+            s.validate("map.stack")?;
         }
         Ok(())
     }
