@@ -446,8 +446,22 @@ pub fn finish(args: &Args, prepared: &Prepared, raster: Raster) -> Result<u8, Cl
         Tongues::default()
     };
     let map = StabilityMap { raster, tongues };
-    finish_map(args, prepared, map, &out_dir, true)?;
+    let charts = map_charts(args, prepared, &map)?;
+    finish_map(args, prepared, map, charts, &out_dir, true)?;
     Ok(0)
+}
+
+/// Charts of one map by file stem (`None` with `--no-plots`).
+type Charts = Option<Vec<(&'static str, strutt_plot::Chart)>>;
+
+/// Build the charts of `map` (computes the undamped companion map of the Ince–Strutt pair);
+/// nothing is written.
+fn map_charts(args: &Args, prepared: &Prepared, map: &StabilityMap) -> Result<Charts, CliError> {
+    if args.no_plots {
+        return Ok(None);
+    }
+    let p = prepared;
+    build_charts(&p.case, &p.spec, map, p.has_case, args.threads).map(Some)
 }
 
 /// Write the charts and map.json of a traced `map` into `out_dir` (each atomically) and,
@@ -456,6 +470,7 @@ fn finish_map(
     args: &Args,
     prepared: &Prepared,
     map: StabilityMap,
+    charts: Charts,
     out_dir: &Path,
     print: bool,
 ) -> Result<Vec<String>, CliError> {
@@ -463,16 +478,9 @@ fn finish_map(
         case,
         case_args,
         spec,
-        has_case,
         ..
     } = prepared;
     let out_dir = out_dir.to_path_buf();
-    let threads = args.threads;
-    let charts = if args.no_plots {
-        None
-    } else {
-        Some(build_charts(case, spec, &map, *has_case, threads)?)
-    };
 
     // Write: charts, then map.json.
     std::fs::create_dir_all(&out_dir)
@@ -725,14 +733,20 @@ fn run_stack(
     .map_err(input)?;
     pb.finish_and_clear();
 
-    // One sub-directory per value, written by the map command's own output stage.
-    let mut dirs = Vec::with_capacity(specs.len());
-    for ((spec, map), &v) in specs.iter().zip(&result.maps).zip(&result.values) {
+    // Every chart (including the undamped companion maps) before anything is written.
+    let mut subs = Vec::with_capacity(specs.len());
+    for (spec, map) in specs.iter().zip(&result.maps) {
         let mut p = prepared.clone();
         p.case.params = spec.base.clone();
         p.spec = spec.clone();
+        let charts = map_charts(args, &p, map)?;
+        subs.push((p, charts));
+    }
+    // One sub-directory per value, written by the map command's own output stage.
+    let mut dirs = Vec::with_capacity(specs.len());
+    for (((p, charts), map), &v) in subs.into_iter().zip(&result.maps).zip(&result.values) {
         let name = map_stack::dir_name(stack.parameter, v);
-        finish_map(args, &p, map.clone(), &out_dir.join(&name), false)?;
+        finish_map(args, &p, map.clone(), charts, &out_dir.join(&name), false)?;
         dirs.push(name);
     }
 
