@@ -19,16 +19,13 @@ pub enum CliError {
     /// An I/O failure (exit 3).
     #[error("{0}")]
     Io(String),
-    /// A subcommand whose solver is not in this build (exit 2).
-    #[error("`strutt {0}` is not available in this build yet")]
-    Unavailable(&'static str),
 }
 
 impl CliError {
     /// Process exit code.
     pub fn exit_code(&self) -> u8 {
         match self {
-            CliError::Input(_) | CliError::Unavailable(_) => 2,
+            CliError::Input(_) => 2,
             CliError::Numerical(_) | CliError::Io(_) => 3,
         }
     }
