@@ -720,6 +720,27 @@ fn run_stack(
     stack.validate(field)?;
     stack.validate_for(field, &prepared.spec.base.stiffness)?;
     let specs = map_stack::specs(&prepared.spec, stack).map_err(input)?;
+    // Every map of the stack (and its charts) is held until the writes: check the total.
+    let spec = &prepared.spec;
+    let per_map = spec
+        .memory_estimate()
+        .unwrap_or(u64::MAX)
+        .saturating_add(if args.no_plots {
+            0
+        } else {
+            (spec.x.n as u64) * (spec.y.n as u64) * (RASTER_BYTES_PER_CELL + CHART_BYTES_PER_CELL)
+        });
+    let total = per_map.saturating_mul(specs.len() as u64);
+    if total > spec.options.memory_cap.0 {
+        return Err(CliError::Input(format!(
+            "a stack of {} maps of {} × {} points needs ≈ {total} bytes, above the memory cap \
+             of {} bytes: use fewer values or a coarser grid",
+            specs.len(),
+            spec.x.n,
+            spec.y.n,
+            spec.options.memory_cap.0
+        )));
+    }
     let out_dir = args
         .out
         .clone()
@@ -769,7 +790,6 @@ fn run_stack(
         files.push("stack_critical.svg".to_string());
         files.push("stack_critical.png".to_string());
     }
-    let spec = &prepared.spec;
     let doc = serde_json::json!({
         "tool": "strutt",
         "version": strutt_model::VERSION,
