@@ -1,5 +1,5 @@
-//! Bifurcation diagrams: Poincaré samples x(jT) of the recorded steady state against Ω, for
-//! an upward and a downward sweep.
+//! Bifurcation diagrams: Poincaré samples x(jT) of the recorded steady state against Ω (or
+//! another parameter, [`SweepParameter`]), for an upward and a downward sweep.
 //!
 //! **Parallelism with state carry-over.** The Ω grid is split into `chunks` contiguous
 //! chunks (a fixed option, not the thread count). Each chunk is swept in the sweep
@@ -12,7 +12,7 @@
 
 use crate::poincare::Periodicity;
 use crate::simulate::WorkCounts;
-use crate::sweep::{Direction, PointOptions, PointOutcome, StudyError, sweep_once, validate_axis};
+use crate::sweep::{Direction, PointOptions, PointOutcome, StudyError, sweep_params};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use strutt_model::Params;
@@ -23,12 +23,79 @@ pub const DEFAULT_CHUNKS: usize = 8;
 /// Default warm-up grid points per chunk.
 pub const DEFAULT_WARMUP_POINTS: usize = 3;
 
+/// The parameter swept by a bifurcation diagram.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SweepParameter {
+    /// Mesh frequency ratio Ω (default).
+    #[default]
+    Omega,
+    /// Cosine stiffness variation κ (cosine stiffness only).
+    Kappa,
+    /// Mean force F̄.
+    Fbar,
+    /// First STE harmonic η₁.
+    Eta,
+    /// Damping ratio ζ.
+    Zeta,
+}
+
+impl SweepParameter {
+    /// `params` with this parameter set to `v`; an error names the parameter when it does
+    /// not apply (κ of a non-cosine stiffness, η without a first STE harmonic) or when the
+    /// result is invalid.
+    pub fn apply(&self, params: &Params, v: f64) -> Result<Params, StudyError> {
+        let mut p = params.clone();
+        match self {
+            SweepParameter::Omega => p.omega = v,
+            SweepParameter::Fbar => p.fbar = v,
+            SweepParameter::Zeta => p.zeta = v,
+            SweepParameter::Kappa => match &mut p.stiffness {
+                strutt_model::MeshStiffness::Cosine { kappa, .. } => *kappa = v,
+                _ => {
+                    return Err(StudyError::invalid(
+                        "parameter",
+                        "kappa",
+                        "a cosine stiffness (this case has another shape)",
+                    ));
+                }
+            },
+            SweepParameter::Eta => match p.ste.iter_mut().find(|h| h.order == 1) {
+                Some(h) => h.amplitude = v,
+                None => {
+                    return Err(StudyError::invalid(
+                        "parameter",
+                        "eta",
+                        "a case with a first STE harmonic",
+                    ));
+                }
+            },
+        }
+        p.validate("").map_err(|e| {
+            StudyError::invalid("axis", v, &format!("valid for {}: {e}", self.symbol()))
+        })?;
+        Ok(p)
+    }
+    /// Axis label symbol.
+    pub fn symbol(&self) -> &'static str {
+        match self {
+            SweepParameter::Omega => "Ω",
+            SweepParameter::Kappa => "κ",
+            SweepParameter::Fbar => "F̄",
+            SweepParameter::Eta => "η",
+            SweepParameter::Zeta => "ζ",
+        }
+    }
+}
+
 /// Options of a bifurcation diagram.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct BifurcationOptions {
-    /// The Ω grid.
-    pub omega: Axis,
+    /// The swept parameter (default Ω).
+    pub parameter: SweepParameter,
+    /// Its grid (ascending).
+    pub axis: Axis,
     /// Per-point options (transient, record, steps, periodicity).
     pub point: PointOptions,
     /// Contiguous chunks per direction, each swept independently (default 8).
@@ -41,10 +108,11 @@ pub struct BifurcationOptions {
 }
 
 impl BifurcationOptions {
-    /// Defaults over `omega` for `params`.
+    /// Defaults for an Ω diagram over `omega` for `params`.
     pub fn new(params: &Params, omega: Axis) -> Self {
         BifurcationOptions {
-            omega,
+            parameter: SweepParameter::Omega,
+            axis: omega,
             point: PointOptions::default(),
             chunks: DEFAULT_CHUNKS,
             warmup_points: DEFAULT_WARMUP_POINTS,
@@ -54,7 +122,13 @@ impl BifurcationOptions {
 
     /// Validate.
     pub fn validate(&self) -> Result<(), StudyError> {
-        validate_axis(&self.omega)?;
+        self.axis.validate("axis").map_err(|e| {
+            StudyError::invalid(
+                "axis",
+                format!("{}:{}:{}", self.axis.min, self.axis.max, self.axis.n),
+                &e.to_string(),
+            )
+        })?;
         self.point.validate()?;
         if self.chunks == 0 {
             return Err(StudyError::invalid("chunks", 0, "≥ 1"));
@@ -70,11 +144,11 @@ impl BifurcationOptions {
     }
 }
 
-/// The samples at one Ω.
+/// The samples at one parameter value.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct BifurcationColumn {
-    /// Ω.
-    pub omega: f64,
+    /// Value of the swept parameter.
+    pub value: f64,
     /// Recorded Poincaré samples x(jT).
     pub x: Vec<f64>,
     /// Period of the recorded motion (None: not periodic within the record).
@@ -90,7 +164,7 @@ pub struct BifurcationColumn {
 pub struct BifurcationSweep {
     /// Direction.
     pub direction: Direction,
-    /// Columns in ascending Ω (whatever the direction).
+    /// Columns in ascending parameter value (whatever the direction).
     pub columns: Vec<BifurcationColumn>,
 }
 
@@ -120,7 +194,11 @@ pub fn bifurcation(params: &Params, opts: &BifurcationOptions) -> Result<Bifurca
         .validate("")
         .map_err(|e| StudyError::invalid("params", "", &e.to_string()))?;
     opts.validate()?;
-    let grid = opts.omega.values();
+    let grid = opts.axis.values();
+    let sets: Vec<Params> = grid
+        .iter()
+        .map(|&v| opts.parameter.apply(params, v))
+        .collect::<Result<_, _>>()?;
     let n = grid.len();
     let chunks = opts.chunks.min(n).max(1);
     let tasks: Vec<(Direction, usize)> = [Direction::Up, Direction::Down]
@@ -136,8 +214,8 @@ pub fn bifurcation(params: &Params, opts: &BifurcationOptions) -> Result<Bifurca
                 Direction::Up => (a.saturating_sub(opts.warmup_points)..b).collect(),
                 Direction::Down => (a..(b + opts.warmup_points).min(n)).rev().collect(),
             };
-            let omegas: Vec<f64> = order.iter().map(|&i| grid[i]).collect();
-            let states = sweep_once(params, &omegas, opts.initial, &opts.point);
+            let chunk_params: Vec<&Params> = order.iter().map(|&i| &sets[i]).collect();
+            let states = sweep_params(&chunk_params, opts.initial, &opts.point);
             let mut work = WorkCounts {
                 steps: 0,
                 rhs_evals: 0,
@@ -152,7 +230,7 @@ pub fn bifurcation(params: &Params, opts: &BifurcationOptions) -> Result<Bifurca
                     continue;
                 }
                 cols.push(BifurcationColumn {
-                    omega: s.omega,
+                    value: grid[i],
                     x: s.poincare.iter().skip(1).map(|p| p[0]).collect(),
                     period: match s.periodicity {
                         Periodicity::Periodic { period, .. } => Some(period),

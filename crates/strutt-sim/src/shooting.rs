@@ -43,6 +43,8 @@ pub const SHOOTING_STEPS_PER_NATURAL_PERIOD: f64 = 2.0 * DEFAULT_STEPS_PER_NATUR
 pub const DEFAULT_NEWTON_TOLERANCE: f64 = 1e-11;
 /// Default Newton iteration cap.
 pub const DEFAULT_MAX_ITERATIONS: usize = 40;
+/// Field evaluations per RK4 step (k1 … k4).
+const RK4_STAGES: u8 = 4;
 /// Smallest line-search factor.
 const MIN_LINE_SEARCH: f64 = 1.0 / 1024.0;
 
@@ -156,10 +158,23 @@ pub fn shooting_steps_per_period(params: &Params) -> usize {
 
 /// The mesh with its variational equations in the phase s = Ωτ (see the module docs):
 /// state [x, x', Φ₀₀, Φ₀₁, Φ₁₀, Φ₁₁, w₀, w₁].
+///
+/// **One-sided Jacobian at the kinks.** J jumps where x crosses ±b. `Rk4` splits a step at
+/// a located crossing and starts the next sub-step just past it, so the first stage (k1)
+/// of every (sub-)step lies on the side that holds for the whole sub-step, but the last
+/// stage (k4) of the sub-step that ends at the crossing lies on the new side: evaluating
+/// f'(x) there would put the switch on the wrong side of the sub-step. So the contact
+/// indicator f'(x) is frozen at its k1 value for the four stages of each step (`Rk4::step`
+/// evaluates the field exactly four times per step, k1 first); a k1 exactly on x = ±b (the
+/// located crossing can land there) takes the side x' points to. The state equation uses
+/// f(x) itself, which is continuous, so it is unaffected. Without these two rules Φ was
+/// wrong by up to 7e-3 (relative) after two crossings, whatever the step.
 #[derive(Debug, Clone)]
 pub struct VariationalSystem {
     mesh: GearMesh,
     omega: f64,
+    stage: std::cell::Cell<u8>,
+    contact: std::cell::Cell<f64>,
 }
 
 impl VariationalSystem {
@@ -168,12 +183,32 @@ impl VariationalSystem {
         VariationalSystem {
             omega: params.omega,
             mesh: GearMesh::new(params.clone()),
+            stage: std::cell::Cell::new(0),
+            contact: std::cell::Cell::new(1.0),
         }
     }
     /// The initial augmented state for y₀: [y₀, I, 0].
     pub fn initial(y0: [f64; 2]) -> [f64; 8] {
         [y0[0], y0[1], 1.0, 0.0, 0.0, 1.0, 0.0, 0.0]
     }
+}
+
+/// f'(x) on the side the motion is entering: 1 in contact (|x| > b), 0 separated, and on a
+/// switching surface (the located crossing can land exactly on x = ±b) the side towards which
+/// x' points.
+#[inline]
+fn contact_indicator(b: f64, x: f64, v: f64) -> f64 {
+    if b == 0.0 {
+        return 1.0;
+    }
+    let into = if x == b {
+        v > 0.0
+    } else if x == -b {
+        v < 0.0
+    } else {
+        x.abs() > b
+    };
+    if into { 1.0 } else { 0.0 }
 }
 
 impl System<8> for VariationalSystem {
@@ -186,9 +221,19 @@ impl System<8> for VariationalSystem {
         let tau = s / w;
         let st = [y[0], y[1]];
         let mut f = [0.0; 2];
-        let mut j = [[0.0; 2]; 2];
         self.mesh.rhs(tau, &st, &mut f);
-        self.mesh.jacobian(tau, &st, &mut j);
+        // f'(x) frozen at the k1 stage of the step (see the type docs).
+        let stage = self.stage.get();
+        if stage == 0 {
+            self.contact
+                .set(contact_indicator(self.mesh.backlash().b, y[0], y[1]));
+        }
+        self.stage.set((stage + 1) % RK4_STAGES);
+        let p = &self.mesh.params;
+        let j = [
+            [0.0, 1.0],
+            [-p.stiffness_at(tau) * self.contact.get(), -2.0 * p.zeta],
+        ];
         let iw = 1.0 / w;
         dy[0] = f[0] * iw;
         dy[1] = f[1] * iw;
@@ -199,7 +244,6 @@ impl System<8> for VariationalSystem {
             dy[4 + c] = (j[1][0] * p0 + j[1][1] * p1) * iw;
         }
         // w' = (J/Ω) w + ∂G/∂Ω.
-        let p = &self.mesh.params;
         let ste = p.forcing_at(tau) - p.fbar;
         let iw2 = iw * iw;
         dy[6] = (j[0][0] * y[6] + j[0][1] * y[7]) * iw - f[0] * iw2;
@@ -258,6 +302,7 @@ pub struct PeriodMap {
 pub fn period_map(params: &Params, y0: [f64; 2], k: usize, m: usize) -> PeriodMap {
     let sys = VariationalSystem::new(params);
     let rk = Rk4::new(2.0 * PI / m as f64);
+    debug_assert_eq!(sys.stage.get(), 0);
     let mut y = VariationalSystem::initial(y0);
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     let (mut sum, mut sum2) = (0.0, 0.0);

@@ -32,7 +32,7 @@ use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
 use strutt_hb::ContactState;
 use strutt_model::case::Axis;
-use strutt_model::{GearMesh, Params};
+use strutt_model::{GearMesh, Params, System};
 use strutt_ode::{Rk4, StepStats};
 
 /// Default cap on transient periods per point.
@@ -234,9 +234,9 @@ impl Extent {
     };
     #[inline]
     fn push(&mut self, y: &[f64; 2]) {
-        for i in 0..2 {
-            self.lo[i] = self.lo[i].min(y[i]);
-            self.hi[i] = self.hi[i].max(y[i]);
+        for (i, &v) in y.iter().enumerate() {
+            self.lo[i] = self.lo[i].min(v);
+            self.hi[i] = self.hi[i].max(v);
         }
     }
     fn merge(&mut self, o: &Extent) {
@@ -250,13 +250,97 @@ impl Extent {
     }
 }
 
+/// The gear mesh with k(τ) and the forcing tabulated at the half-steps τ = i h/2 of one
+/// period (h = T/m): RK4 on the period-aligned grid evaluates its stages only there (the
+/// k2/k3 stages share t + h/2, k4 shares the next step's t), so the transcendental
+/// functions are evaluated once per period instead of four times per step. Any other τ
+/// (sub-steps at located kinks) falls back to the model's own evaluation. Values come from
+/// the same `Params::stiffness_at` / `forcing_at` calls at the same τ, and the field is the
+/// same expression as `GearMesh::rhs`, so results are bitwise identical to integrating
+/// `GearMesh` (tested).
+#[derive(Debug, Clone)]
+pub struct TabulatedMesh {
+    mesh: GearMesh,
+    inv_half_step: f64,
+    /// Per half-step i: the exact stage times the integrator can form there, which differ by
+    /// rounding (t = k h, (k − 1) h + h, t_prev + h' with h' = (t_prev + h) − t_prev, and the
+    /// midpoints t + h/2, t + h'/2), each with (τ, k(τ), forcing(τ)).
+    table: Vec<[(f64, f64, f64); 3]>,
+}
+
+impl TabulatedMesh {
+    /// Tabulate `params` for m steps per period.
+    pub fn new(params: &Params, m: usize) -> Self {
+        let h = params.period() / m as f64;
+        let at = |t: f64| (t, params.stiffness_at(t), params.forcing_at(t));
+        let mut table = Vec::with_capacity(2 * m + 1);
+        for k in 0..=m {
+            let t = k as f64 * h;
+            let prev = if k > 0 { (k - 1) as f64 * h } else { t };
+            // Step from `prev` as `Rk4::advance` forms it with kink location on.
+            let hp = (prev + h) - prev;
+            table.push([at(t), at(prev + h), at(prev + hp)]);
+            if k < m {
+                let hk = (t + h) - t;
+                let mid = at(t + 0.5 * h);
+                table.push([mid, at(t + 0.5 * hk), mid]);
+            }
+        }
+        TabulatedMesh {
+            mesh: GearMesh::new(params.clone()),
+            inv_half_step: 2.0 / h,
+            table,
+        }
+    }
+
+    #[inline]
+    fn coefficients(&self, tau: f64) -> (f64, f64) {
+        let i = (tau * self.inv_half_step).round();
+        if i >= 0.0
+            && let Some(e) = self.table.get(i as usize)
+        {
+            for &(t, k, f) in e {
+                if t == tau {
+                    return (k, f);
+                }
+            }
+        }
+        let p = &self.mesh.params;
+        (p.stiffness_at(tau), p.forcing_at(tau))
+    }
+}
+
+impl System<2> for TabulatedMesh {
+    fn period(&self) -> f64 {
+        self.mesh.period()
+    }
+    #[inline]
+    fn rhs(&self, tau: f64, y: &[f64; 2], dy: &mut [f64; 2]) {
+        let p = &self.mesh.params;
+        let (k, f) = self.coefficients(tau);
+        dy[0] = y[1];
+        dy[1] = f - 2.0 * p.zeta * y[1] - k * self.mesh.backlash().f(y[0]);
+    }
+    #[inline]
+    fn jacobian(&self, tau: f64, y: &[f64; 2], jac: &mut [[f64; 2]; 2]) {
+        self.mesh.jacobian(tau, y, jac);
+    }
+    fn switch_count(&self) -> usize {
+        self.mesh.switch_count()
+    }
+    #[inline]
+    fn switch_value(&self, i: usize, tau: f64, y: &[f64; 2]) -> f64 {
+        self.mesh.switch_value(i, tau, y)
+    }
+}
+
 /// The steady state at `params.omega` from the state `y0` (parameters validated by the
 /// caller, options by [`PointOptions::validate`]).
 pub fn steady_state(params: &Params, y0: [f64; 2], opts: &PointOptions) -> SteadyState {
     let m = opts.steps_for(params);
     let h = params.period() / m as f64;
     let rk = Rk4::new(h);
-    let sys = GearMesh::new(params.clone());
+    let sys = TabulatedMesh::new(params, m);
     let b = params.backlash;
     let mut y = y0;
     let mut work = StepStats::default();
@@ -543,10 +627,18 @@ pub fn sweep_once(
     initial: [f64; 2],
     opts: &PointOptions,
 ) -> Vec<SteadyState> {
+    let sets: Vec<Params> = omegas.iter().map(|&w| params.with_omega(w)).collect();
+    let refs: Vec<&Params> = sets.iter().collect();
+    sweep_params(&refs, initial, opts)
+}
+
+/// Sweep through the parameter sets `sets` in order, each point from the previous end state
+/// (a diverged point restarts the next one from `initial`).
+pub fn sweep_params(sets: &[&Params], initial: [f64; 2], opts: &PointOptions) -> Vec<SteadyState> {
     let mut y = initial;
-    let mut out = Vec::with_capacity(omegas.len());
-    for &w in omegas {
-        let s = steady_state(&params.with_omega(w), y, opts);
+    let mut out = Vec::with_capacity(sets.len());
+    for p in sets {
+        let s = steady_state(p, y, opts);
         y = if s.outcome == PointOutcome::Diverged {
             initial
         } else {

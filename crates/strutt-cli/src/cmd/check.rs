@@ -1,15 +1,204 @@
-//! `strutt check` (placeholder until its solver lands; exits 2 with a clear message).
-use crate::common::CliError;
+//! `strutt check`: cross-check the Floquet, harmonic-balance and shooting solvers against
+//! long RK4 runs; exit 1 if any comparison fails.
+use crate::cmd::sweep::{ParamFlags, hb_overlay, subtitle};
+use crate::common::{CliError, Provenance, default_out, to_json, write_atomic};
+use serde::Serialize;
+use std::fmt::Write as _;
+use std::path::PathBuf;
+use strutt_report::figures::sweep::{AmplitudeMeasure, CurveOverlay, sweep_chart};
+use strutt_sim::check::{CheckOptions, CheckReport, run_checks};
 
-/// Arguments of `strutt check`.
+fn parse_window(s: &str) -> Result<(f64, f64), String> {
+    let v: Vec<&str> = s.split(':').collect();
+    let num = |t: &str| {
+        t.trim()
+            .parse::<f64>()
+            .map_err(|_| format!("`{t}` is not a number"))
+    };
+    if v.len() != 2 {
+        return Err(format!("`{s}`: expected MIN:MAX, e.g. 0.6:1.4"));
+    }
+    Ok((num(v[0])?, num(v[1])?))
+}
+
+fn parse_list(s: &str) -> Result<Vec<f64>, String> {
+    s.split(',')
+        .map(|t| {
+            t.trim()
+                .parse::<f64>()
+                .map_err(|_| format!("`{t}` is not a number"))
+        })
+        .collect()
+}
+
+/// Cross-check the solvers against each other and against long RK4 runs, with a stated
+/// tolerance and a pass/fail per row:
+///
+/// (a) Floquet ρ and verdict vs the growth rate of the homogeneous equation measured by RK4
+///     (slope of ln|y(jT)|, tolerance 2 % of max(|ln ρ|/T, 1/(PT))), at the case's Ω, Ω = 1
+///     and Ω = 2 (or --floquet-omegas);
+/// (b) the HB orbit vs the long-time RK4 orbit and vs the shooting orbit at the case's Ω
+///     (or --orbit-omega): max |Δx| over a period / amplitude within max(1e-6, 10 × HB
+///     truncation estimate);
+/// (c) HB folds vs shooting folds (1e-3 Ω) vs the jumps of up/down sweeps (within one Ω step)
+///     over --window (default: the case's [sweep] omega range, else 0.6:1.4);
+/// (d) every settled period-1 sweep state lies on a stable part of the HB and shooting
+///     curves (2 % of the peak amplitude).
+///
+/// Writes DIR/check.json, DIR/check.md and DIR/check_frc.{svg,png}. Exit 0 if every row
+/// passes, 1 if any fails, 2 on bad input, 3 if a solver could not run.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Remaining arguments (ignored until the command is built).
-    #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
-    rest: Vec<String>,
+    #[command(flatten)]
+    params: ParamFlags,
+    /// Ω of the case when no case file is given (and the default orbit point).
+    #[arg(long)]
+    omega: Option<f64>,
+    /// Ω values of check (a), comma-separated.
+    #[arg(long, value_parser = parse_list, allow_hyphen_values = true)]
+    floquet_omegas: Option<Vec<f64>>,
+    /// Ω of check (b).
+    #[arg(long)]
+    orbit_omega: Option<f64>,
+    /// Ω window MIN:MAX of checks (c), (d).
+    #[arg(long, value_parser = parse_window)]
+    window: Option<(f64, f64)>,
+    /// Sweep grid points over the window (default: the case's [sweep] omega n, else 57).
+    #[arg(long)]
+    points: Option<usize>,
+    /// Skip the chart.
+    #[arg(long)]
+    no_plots: bool,
+    /// Output directory (default reports/out/<case>/check).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Print the report as JSON on stdout.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Serialize)]
+struct Output<'a> {
+    #[serde(flatten)]
+    provenance: Provenance<'a>,
+    check: &'a CheckReport,
+}
+
+/// The table as Markdown (for the design report).
+pub fn markdown(r: &CheckReport) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "| check | value A | value B | difference | tolerance | result | note |\n|---|---:|---:|---:|---:|:---:|---|"
+    );
+    for row in &r.rows {
+        let _ = writeln!(
+            s,
+            "| {} | {:.6e} | {:.6e} | {:.3e} | {:.3e} | {} | {} |",
+            row.name,
+            row.value_a,
+            row.value_b,
+            row.difference,
+            row.tolerance,
+            if row.pass { "pass" } else { "**FAIL**" },
+            row.note.replace('|', "/")
+        );
+    }
+    let _ = writeln!(s, "\n{} passed, {} failed.", r.passed, r.failed);
+    s
 }
 
 /// Run.
-pub fn run(_args: Args) -> Result<u8, CliError> {
-    Err(CliError::Unavailable("check"))
+pub fn run(args: Args) -> Result<u8, CliError> {
+    let case = args.params.case_args(args.omega).resolve()?;
+    let study = case.file.sweep.clone().unwrap_or_default();
+    let window = args
+        .window
+        .or_else(|| study.omega.map(|a| (a.min, a.max)))
+        .or_else(|| {
+            let f = case.file.frc.as_ref()?;
+            Some((f.omega_min?, f.omega_max?))
+        });
+    let mut opts = CheckOptions {
+        window,
+        orbit_omega: args.orbit_omega,
+        ..CheckOptions::default()
+    };
+    if let Some(w) = &args.floquet_omegas {
+        opts.floquet_omegas = w.clone();
+    }
+    if let Some(n) = args.points.or(study.omega.map(|a| a.n)) {
+        opts.sweep_points = n;
+    }
+    let pb = crate::common::progress(1, "cross-checking");
+    let report = run_checks(&case.params, &opts).map_err(|e| match e {
+        strutt_sim::check::CheckError::Invalid { .. } => {
+            CliError::Input(e.to_string().replace("invalid `", "invalid `--"))
+        }
+        strutt_sim::check::CheckError::Solver { .. } => CliError::Numerical(e.to_string()),
+    })?;
+    pb.finish_and_clear();
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| default_out(&case, "check"));
+    let ca = args.params.case_args(None);
+    let output = Output {
+        provenance: Provenance::of(&case, &ca),
+        check: &report,
+    };
+    write_atomic(&out.join("check.json"), to_json(&output)?.as_bytes())?;
+    write_atomic(&out.join("check.md"), markdown(&report).as_bytes())?;
+    if !args.no_plots
+        && let (Some(sw), Some(hb), Some(sh)) = (&report.sweeps, &report.hb, &report.shooting)
+    {
+        let shoot = CurveOverlay {
+            name: format!("shooting ({} RK4 steps/period)", sh.steps_per_period),
+            points: sh
+                .points
+                .iter()
+                .map(|o| (o.omega, o.amplitude, o.stable))
+                .collect(),
+            folds: vec![],
+            color: 2,
+        };
+        let chart = sweep_chart(
+            sw,
+            &[hb_overlay(hb, false), shoot],
+            AmplitudeMeasure::HalfPeakToPeak,
+            &case.name,
+            &subtitle(&case.params),
+        );
+        let (w, h) = chart.default_size();
+        strutt_plot::save(&chart, &out.join("check_frc"), w, h)
+            .map_err(|e| CliError::Io(format!("chart check_frc: {e}")))?;
+    }
+    let code = if report.all_pass { 0 } else { 1 };
+    if args.json {
+        print!("{}", to_json(&output)?);
+        return Ok(code);
+    }
+    println!("case: {}   {}", case.name, subtitle(&case.params));
+    println!(
+        "{:<4} {:<62} {:>14} {:>14} {:>10} {:>10}",
+        "", "check", "value A", "value B", "diff", "tol"
+    );
+    for r in &report.rows {
+        println!(
+            "{:<4} {:<62} {:>14.6e} {:>14.6e} {:>10.3e} {:>10.3e}",
+            if r.pass { "ok" } else { "FAIL" },
+            r.name,
+            r.value_a,
+            r.value_b,
+            r.difference,
+            r.tolerance
+        );
+    }
+    println!(
+        "{} passed, {} failed; wrote {}",
+        report.passed,
+        report.failed,
+        out.display()
+    );
+    Ok(code)
 }

@@ -1,15 +1,297 @@
-//! `strutt sweep` (placeholder until its solver lands; exits 2 with a clear message).
-use crate::common::CliError;
+//! `strutt sweep`: time-domain up/down frequency sweeps with the state carried over.
+use crate::common::{CaseArgs, CliError, Provenance, default_out, to_json, write_atomic};
+use serde::Serialize;
+use std::path::PathBuf;
+use strutt_model::case::Axis;
+use strutt_model::{Case, Params};
+use strutt_report::figures::sweep::{AmplitudeMeasure, CurveOverlay, sweep_chart};
+use strutt_sim::poincare::PeriodicityOptions;
+use strutt_sim::sweep::{SweepOptions, SweepResult, sweep};
 
-/// Arguments of `strutt sweep`.
+/// Parameter flags shared by `sweep`, `bifurcation` and `check` (the case's Ω is replaced by
+/// the grid, so there is no single `--omega` here).
+#[derive(Debug, Clone, clap::Args)]
+pub struct ParamFlags {
+    /// Case file (TOML, or JSON by extension). Without it, flags give the parameters.
+    pub case: Option<PathBuf>,
+    /// Damping ratio ζ ≥ 0.
+    #[arg(long)]
+    pub zeta: Option<f64>,
+    /// Stiffness variation κ of the cosine stiffness, in [0, 1).
+    #[arg(long)]
+    pub kappa: Option<f64>,
+    /// Mean force F̄.
+    #[arg(long)]
+    pub fbar: Option<f64>,
+    /// Amplitude η of the first STE harmonic.
+    #[arg(long)]
+    pub eta: Option<f64>,
+    /// Backlash half-width b̄ ≥ 0.
+    #[arg(long)]
+    pub backlash: Option<f64>,
+}
+
+impl ParamFlags {
+    /// The equivalent `CaseArgs` (Ω from `omega` when there is no case file).
+    pub fn case_args(&self, omega: Option<f64>) -> CaseArgs {
+        CaseArgs {
+            case: self.case.clone(),
+            zeta: self.zeta,
+            kappa: self.kappa,
+            omega: if self.case.is_none() { omega } else { None },
+            fbar: self.fbar,
+            eta: self.eta,
+            backlash: self.backlash,
+        }
+    }
+}
+
+/// Short parameter summary for chart titles.
+pub fn subtitle(p: &Params) -> String {
+    format!(
+        "ζ = {}, κ₁ = {}, mean force {}, η₁ = {}, backlash {}",
+        p.zeta,
+        p.stiffness.kappa1(),
+        p.fbar,
+        p.ste
+            .iter()
+            .find(|h| h.order == 1)
+            .map_or(0.0, |h| h.amplitude),
+        p.backlash
+    )
+}
+
+/// Up and down frequency sweeps by RK4: at each Ω the run starts from the previous end
+/// state (the first from the static equilibrium), so each sweep follows one attractor until
+/// it disappears and then jumps (hysteresis).
+///
+/// Per point: the transient is discarded until the last 2·16 Poincaré points y(jT) repeat
+/// (some period ≤ 16) to --tolerance × the orbit's peak-to-peak, at most
+/// --transient-periods; then --record-periods periods give max/min/mean/RMS of x, the
+/// period (1, 2, …, or none within the record) and the contact state (no impact,
+/// single-sided, double-sided). A jump is a step where the amplitude changes by more than
+/// 20 % and 3× the neighbouring steps. Writes DIR/sweep.json and DIR/sweep.{svg,png}
+/// (both sweeps on one frequency-response chart, over the harmonic-balance curve, solid
+/// stable / dashed unstable, folds marked).
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Remaining arguments (ignored until the command is built).
-    #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
-    rest: Vec<String>,
+    #[command(flatten)]
+    params: ParamFlags,
+    /// Ω grid MIN:MAX:N, endpoints included (default: the case's [sweep] omega).
+    #[arg(long, value_name = "MIN:MAX:N", value_parser = Axis::parse)]
+    omega: Option<Axis>,
+    /// Largest number of transient periods per point (default 200).
+    #[arg(long)]
+    transient_periods: Option<usize>,
+    /// Recorded periods per point (default 64).
+    #[arg(long)]
+    record_periods: Option<usize>,
+    /// Periodicity tolerance relative to the orbit's peak-to-peak (default 1e-6).
+    #[arg(long)]
+    tolerance: Option<f64>,
+    /// RK4 steps per excitation period (default ≥ 200 per natural period).
+    #[arg(long)]
+    steps_per_period: Option<usize>,
+    /// Plot max x instead of the half peak-to-peak.
+    #[arg(long)]
+    xmax: bool,
+    /// Do not compute the harmonic-balance curve overlay.
+    #[arg(long)]
+    no_hb: bool,
+    /// Skip the charts.
+    #[arg(long)]
+    no_plots: bool,
+    /// Output directory (default reports/out/<case>/sweep).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Print the result summary as JSON on stdout.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Serialize)]
+struct Output<'a> {
+    #[serde(flatten)]
+    provenance: Provenance<'a>,
+    sweep: &'a SweepResult,
+    hb_curve: Option<&'a strutt_hb::Frc>,
+}
+
+/// Resolve the grid from the flag or the case.
+pub fn resolve_axis(flag: Option<Axis>, case: &Case, what: &str) -> Result<Axis, CliError> {
+    let axis = flag
+        .or_else(|| case.file.sweep.as_ref().and_then(|s| s.omega))
+        .ok_or_else(|| {
+            CliError::Input(format!(
+                "missing `--omega MIN:MAX:N` (or a [sweep] omega in the case) for {what}"
+            ))
+        })?;
+    axis.validate("--omega")
+        .map_err(|e| CliError::Input(e.to_string()))?;
+    if axis.min <= 0.0 {
+        return Err(CliError::Input(format!(
+            "invalid `--omega` = {}:{}:{}: MIN must be > 0",
+            axis.min, axis.max, axis.n
+        )));
+    }
+    Ok(axis)
+}
+
+/// The HB curve as an overlay.
+pub fn hb_overlay(f: &strutt_hb::Frc, use_max: bool) -> CurveOverlay {
+    let v = |a: f64, m: f64| if use_max { m } else { a };
+    CurveOverlay {
+        name: format!("harmonic balance (H = {})", f.harmonics),
+        points: f
+            .points
+            .iter()
+            .map(|p| (p.omega, v(p.amplitude, p.xmax), p.stable))
+            .collect(),
+        folds: f
+            .folds
+            .iter()
+            .map(|e| (e.point.omega, v(e.point.amplitude, e.point.xmax)))
+            .collect(),
+        color: 6,
+    }
 }
 
 /// Run.
-pub fn run(_args: Args) -> Result<u8, CliError> {
-    Err(CliError::Unavailable("sweep"))
+pub fn run(args: Args) -> Result<u8, CliError> {
+    let case = args.params.case_args(args.omega.map(|a| a.min)).resolve()?;
+    let axis = resolve_axis(args.omega, &case, "`strutt sweep`")?;
+    let study = case.file.sweep.clone().unwrap_or_default();
+    let mut opts = SweepOptions::new(&case.params, axis);
+    if let Some(p) = args.transient_periods.or(study.transient_periods) {
+        opts.point.transient_periods = p;
+    }
+    if let Some(r) = args.record_periods.or(study.record_periods) {
+        opts.point.record_periods = r;
+    }
+    opts.point.steps_per_period = args.steps_per_period;
+    opts.point.periodicity = PeriodicityOptions {
+        tolerance: args
+            .tolerance
+            .unwrap_or(strutt_sim::poincare::DEFAULT_TOLERANCE),
+        ..PeriodicityOptions::default()
+    };
+    opts.validate()
+        .map_err(|e| CliError::Input(e.to_string().replace("invalid `", "invalid `--")))?;
+    let pb = crate::common::progress(1, "sweeping up and down");
+    let res = sweep(&case.params, &opts).map_err(|e| CliError::Input(e.to_string()))?;
+    pb.finish_and_clear();
+    let hb = if args.no_hb {
+        None
+    } else {
+        let fo = strutt_hb::FrcOptions::new(&case.params, axis.min, axis.max);
+        strutt_hb::frequency_response(&case.params, &fo).ok()
+    };
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| default_out(&case, "sweep"));
+    let ca = args.params.case_args(None);
+    let output = Output {
+        provenance: Provenance::of(&case, &ca),
+        sweep: &res,
+        hb_curve: hb.as_ref(),
+    };
+    let chart = if args.no_plots {
+        None
+    } else {
+        let overlays: Vec<CurveOverlay> = hb.iter().map(|f| hb_overlay(f, args.xmax)).collect();
+        let measure = if args.xmax {
+            AmplitudeMeasure::Max
+        } else {
+            AmplitudeMeasure::HalfPeakToPeak
+        };
+        Some(sweep_chart(
+            &res,
+            &overlays,
+            measure,
+            &case.name,
+            &subtitle(&case.params),
+        ))
+    };
+    write_atomic(&out.join("sweep.json"), to_json(&output)?.as_bytes())?;
+    if let Some(c) = &chart {
+        let (w, h) = c.default_size();
+        strutt_plot::save(c, &out.join("sweep"), w, h)
+            .map_err(|e| CliError::Io(format!("chart sweep: {e}")))?;
+    }
+    if args.json {
+        #[derive(Serialize)]
+        struct Summary<'a> {
+            #[serde(flatten)]
+            provenance: Provenance<'a>,
+            jumps_up: &'a [strutt_sim::sweep::Jump],
+            jumps_down: &'a [strutt_sim::sweep::Jump],
+            work: strutt_sim::simulate::WorkCounts,
+        }
+        print!(
+            "{}",
+            to_json(&Summary {
+                provenance: Provenance::of(&case, &ca),
+                jumps_up: &res.up.jumps,
+                jumps_down: &res.down.jumps,
+                work: res.work,
+            })?
+        );
+        return Ok(0);
+    }
+    println!(
+        "case: {}   {}   Ω = {}:{}:{}",
+        case.name,
+        subtitle(&case.params),
+        axis.min,
+        axis.max,
+        axis.n
+    );
+    println!("transient: {}", res.transient_criterion);
+    println!("period:    {}", res.periodicity_criterion);
+    println!(
+        "{:>9} | {:>10} {:>6} {:>13} | {:>10} {:>6} {:>13}",
+        "Ω", "A up", "period", "contact", "A down", "period", "contact"
+    );
+    let n = res.up.points.len();
+    for i in 0..n {
+        let u = &res.up.points[i];
+        let d = &res.down.points[n - 1 - i];
+        let per = |s: &strutt_sim::sweep::SteadyState| {
+            s.period().map_or("-".to_string(), |k| k.to_string())
+        };
+        println!(
+            "{:>9.5} | {:>10.5} {:>6} {:>13} | {:>10.5} {:>6} {:>13}",
+            u.omega,
+            u.amplitude,
+            per(u),
+            format!("{:?}", u.contact),
+            d.amplitude,
+            per(d),
+            format!("{:?}", d.contact)
+        );
+    }
+    for (dir, br) in [("up", &res.up), ("down", &res.down)] {
+        for j in &br.jumps {
+            println!(
+                "jump ({dir}): Ω {:.5} → {:.5}, amplitude {:.5} → {:.5}",
+                j.omega_from, j.omega_to, j.amplitude_from, j.amplitude_to
+            );
+        }
+    }
+    if let Some(f) = &hb {
+        for e in &f.folds {
+            println!(
+                "HB fold: Ω = {:.6}, amplitude {:.5}",
+                e.point.omega, e.point.amplitude
+            );
+        }
+    }
+    println!(
+        "RK4: {} steps, {} kink crossings; wrote {}",
+        res.work.steps,
+        res.work.crossings,
+        out.display()
+    );
+    Ok(0)
 }

@@ -1,6 +1,8 @@
 //! Chart builders: result structs → `strutt_plot::Chart`s.
 
+pub mod bifurcation;
 pub mod simulate;
+pub mod sweep;
 
 /// Reduce a polyline to at most about `2 × bins` points by keeping the minimum and maximum
 /// of each bin (in order), which preserves the envelope of oscillatory signals.
