@@ -326,7 +326,9 @@ fn check_orbits(params: &Params, omega: f64, rows: &mut Vec<CheckRow>) -> Result
     let stride = (m / 512).max(1);
     let rk_orbit = orbit_samples(&p, long.end_state, 1, m, stride);
     let sopts = ShootingOptions::default();
-    let sh = shoot(&p, long.end_state, 1, &sopts).map_err(|e| solver("shooting")(e.to_string()))?;
+    // Shooting starts from the HB state (not from the long run), so the two RK4 referees
+    // reach the orbit independently.
+    let sh = shoot(&p, y_hb0, 1, &sopts).map_err(|e| solver("shooting")(e.to_string()))?;
     let ms = sh.steps_per_period;
     let sh_orbit = orbit_samples(&p, sh.y0, 1, ms, (ms / 512).max(1));
     let trunc = if hb.truncation_error.is_finite() {
