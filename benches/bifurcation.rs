@@ -2,7 +2,8 @@
 //! 1000 steady-state runs) of a backlash case, 200 transient periods (fixed, no early exit)
 //! + 64 recorded periods per point, RK4 with the default 128 steps per natural period of the
 //! diagram. Target: ≤ 5 s on 2 cores. Also `rk4_kernel`: one excitation period of the
-//! backlash mesh (with kink location), to report RK4 steps per second.
+//! backlash mesh (with kink location), to report RK4 steps per second, with the plain
+//! `GearMesh` and with the `TabulatedMesh` the sweeps integrate (bitwise the same result).
 //!
 //! Case: ζ = 0.05, κ = 0.2, F̄ = 0.1, η = 0.3, b̄ = 1, Ω ∈ [0.5, 2.5] (contact loss,
 //! period doubling and chaotic windows). The work count (RK4 steps) is printed on stderr
@@ -17,6 +18,7 @@ use strutt::model::case::Axis;
 use strutt::model::{GearMesh, Harmonic, MeshStiffness, Params};
 use strutt::ode::Rk4;
 use strutt::sim::bifurcation::{BifurcationOptions, bifurcation};
+use strutt::sim::sweep::TabulatedMesh;
 
 /// RK4 steps per natural period used by `strutt bifurcation` by default.
 const STEPS_PER_NATURAL_PERIOD: f64 = 128.0;
@@ -84,6 +86,14 @@ fn bench_kernel(c: &mut Criterion) {
         let mut y = [1.1, 0.0];
         b.iter(|| {
             rk.integrate(&sys, 0.0, &mut y, m, |_, _, _| {});
+            black_box(y)
+        })
+    });
+    let tab = TabulatedMesh::new(&p, m);
+    g.bench_function("backlash_one_period_128_steps_tabulated", |b| {
+        let mut y = [1.1, 0.0];
+        b.iter(|| {
+            rk.integrate(&tab, 0.0, &mut y, m, |_, _, _| {});
             black_box(y)
         })
     });
