@@ -1,7 +1,7 @@
 //! Bifurcation-diagram benchmark (issue 5): a 500-point diagram (up and down sweeps, so
 //! 1000 steady-state runs) of a backlash case, 200 transient periods (fixed, no early exit)
-//! + 64 recorded periods per point, RK4 with the default 128 steps per natural period of the
-//! diagram. Target: ≤ 5 s on 2 cores. Also `rk4_kernel`: one excitation period of the
+//! and 64 recorded periods per point, RK4 with the default 128 steps per natural period of
+//! the diagram. Target: ≤ 5 s on 2 cores. Also `rk4_kernel`: one excitation period of the
 //! backlash mesh (with kink location), to report RK4 steps per second, with the plain
 //! `GearMesh` and with the `TabulatedMesh` the sweeps integrate (bitwise the same result).
 //!
