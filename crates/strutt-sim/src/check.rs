@@ -129,6 +129,23 @@ impl Default for CheckOptions {
     }
 }
 
+impl CheckOptions {
+    /// The options a case implies: the window of checks (c), (d) from `[sweep] omega`
+    /// (else `[frc] omega_min/omega_max`), and the sweep points from `[sweep] omega`.
+    pub fn from_case(case: &strutt_model::Case) -> CheckOptions {
+        let study = case.file.sweep.clone().unwrap_or_default();
+        let window = study.omega.map(|a| (a.min, a.max)).or_else(|| {
+            let f = case.file.frc.as_ref()?;
+            Some((f.omega_min?, f.omega_max?))
+        });
+        CheckOptions {
+            window,
+            sweep_points: study.omega.map_or(DEFAULT_SWEEP_POINTS, |a| a.n),
+            ..CheckOptions::default()
+        }
+    }
+}
+
 /// One row of the check table.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CheckRow {

@@ -111,23 +111,15 @@ pub fn markdown(r: &CheckReport) -> String {
 /// Run.
 pub fn run(args: Args) -> Result<u8, CliError> {
     let case = args.params.case_args(args.omega).resolve()?;
-    let study = case.file.sweep.clone().unwrap_or_default();
-    let window = args
-        .window
-        .or_else(|| study.omega.map(|a| (a.min, a.max)))
-        .or_else(|| {
-            let f = case.file.frc.as_ref()?;
-            Some((f.omega_min?, f.omega_max?))
-        });
-    let mut opts = CheckOptions {
-        window,
-        orbit_omega: args.orbit_omega,
-        ..CheckOptions::default()
-    };
+    let mut opts = CheckOptions::from_case(&case);
+    if let Some(w) = args.window {
+        opts.window = Some(w);
+    }
+    opts.orbit_omega = args.orbit_omega;
     if let Some(w) = &args.floquet_omegas {
         opts.floquet_omegas = w.clone();
     }
-    if let Some(n) = args.points.or(study.omega.map(|a| a.n)) {
+    if let Some(n) = args.points {
         opts.sweep_points = n;
     }
     let pb = crate::common::progress(1, "cross-checking");

@@ -766,14 +766,37 @@ fn backlash_section(
     )
 }
 
-fn crosscheck_section(_case: &Case, missing: &mut Vec<String>) -> CrossCheck {
-    missing.push("cross-check table: `strutt_sim::check` has not landed in this build".into());
-    CrossCheck {
-        rows: vec![],
-        pass: None,
-        skipped: Some(
-            "the cross-check library (`strutt_sim::check`) is not available in this build".into(),
-        ),
-        report: None,
+fn crosscheck_section(case: &Case, missing: &mut Vec<String>) -> CrossCheck {
+    use strutt_sim::check::{CheckOptions, run_checks};
+    use text::g;
+    match run_checks(&case.params, &CheckOptions::from_case(case)) {
+        Ok(report) => CrossCheck {
+            rows: report
+                .rows
+                .iter()
+                .map(|r| {
+                    vec![
+                        r.name.clone(),
+                        g(r.value_a),
+                        g(r.value_b),
+                        g(r.difference),
+                        g(r.tolerance),
+                        if r.pass { "pass".into() } else { "FAIL".into() },
+                    ]
+                })
+                .collect(),
+            pass: Some(report.all_pass),
+            skipped: None,
+            report: serde_json::to_value(&report).ok(),
+        },
+        Err(e) => {
+            missing.push(format!("cross-check table: {e}"));
+            CrossCheck {
+                rows: vec![],
+                pass: None,
+                skipped: Some(e.to_string()),
+                report: None,
+            }
+        }
     }
 }
