@@ -6,7 +6,6 @@
 
 use crate::common::{CaseArgs, CliError, Provenance, default_out, progress, to_json};
 use serde::Serialize;
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use strutt_map::chart::{self, OperatingPoint};
 use strutt_map::json::{MapFile, write_json};
@@ -504,7 +503,7 @@ fn finish_map(
         params: &spec.base,
     };
     let json_path = out_dir.join("map.json");
-    write_streamed(&json_path, |w| write_json(w, &file))?;
+    crate::common::write_atomic_with(&json_path, |w| write_json(w, &file))?;
     files.insert(0, "map.json".into());
 
     if !print {
@@ -592,34 +591,6 @@ fn build_charts(
         charts.push(("map_pair", pair.into()));
     }
     Ok(charts)
-}
-
-/// Stream to a temporary file beside `path`, then rename it over `path`.
-fn write_streamed(
-    path: &Path,
-    write: impl FnOnce(&mut std::fs::File) -> std::io::Result<()>,
-) -> Result<(), CliError> {
-    let dir = path.parent().unwrap_or(Path::new("."));
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
-    let res = (|| -> std::io::Result<()> {
-        let mut f = std::fs::File::create(&tmp)?;
-        write(&mut f)?;
-        f.flush()?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    if let Err(e) = res {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(CliError::Io(format!(
-            "cannot write {}: {e}",
-            path.display()
-        )));
-    }
-    Ok(())
 }
 
 /// The human-readable summary.
