@@ -106,6 +106,28 @@ fn inverse_involute(v: f64) -> f64 {
     a
 }
 
+/// q′ (mm µm / N) of ISO 6336-1 method B for the virtual numbers of teeth z_n and the
+/// profile-shift coefficients x (z_n = z for spur gears; z / (cos² β_b cos β) for helical
+/// ones, which strutt's spur model does not use but the standard's worked examples do).
+pub fn q_prime(zn: [f64; 2], x: [f64; 2]) -> f64 {
+    let [zn1, zn2] = zn;
+    let [x1, x2] = x;
+    C[0] + C[1] / zn1
+        + C[2] / zn2
+        + C[3] * x1
+        + C[4] * x1 / zn1
+        + C[5] * x2
+        + C[6] * x2 / zn2
+        + C[7] * x1 * x1
+        + C[8] * x2 * x2
+}
+
+/// The basic-rack factor C_B = [1 + 0.5 (1.2 − h_fP/m)] [1 − 0.02 (20° − α)] for the
+/// dedendum h_fP/m and the (normal) pressure angle α in degrees.
+pub fn basic_rack_factor(dedendum: f64, alpha_deg: f64) -> f64 {
+    (1.0 + 0.5 * (1.2 - dedendum)) * (1.0 - 0.02 * (20.0 - alpha_deg))
+}
+
 /// The geometric transverse contact ratio of a spur pair (see the module doc).
 pub fn contact_ratio(
     z: [u32; 2],
@@ -159,19 +181,10 @@ impl Iso6336Input {
         contact_ratio_given: Option<f64>,
         line_load: Option<f64>,
     ) -> Iso6336Stiffness {
-        let (zn1, zn2) = (z[0] as f64, z[1] as f64);
-        let [x1, x2] = self.profile_shift;
-        let q = C[0]
-            + C[1] / zn1
-            + C[2] / zn2
-            + C[3] * x1
-            + C[4] * x1 / zn1
-            + C[5] * x2
-            + C[6] * x2 / zn2
-            + C[7] * x1 * x1
-            + C[8] * x2 * x2;
+        // Spur gears: the virtual numbers of teeth are the numbers of teeth, cos β = 1.
+        let q = q_prime([z[0] as f64, z[1] as f64], self.profile_shift);
         let c_th = 1.0 / q;
-        let c_b = (1.0 + 0.5 * (1.2 - self.dedendum)) * (1.0 - 0.02 * (20.0 - alpha_deg));
+        let c_b = basic_rack_factor(self.dedendum, alpha_deg);
         let load_factor = match line_load {
             Some(w) if w < 100.0 => (w / 100.0).powf(0.25),
             _ => 1.0,
@@ -270,6 +283,57 @@ mod tests {
         let a = 20f64.to_radians();
         let aw = inverse_involute(inv(a) + 2.0 * a.tan() * 0.65 / 123.0);
         assert!((aw.to_degrees() - 21.531_902_292_465_457).abs() < 1e-10);
+    }
+
+    /// The standard's worked example: ISO/TR 6336-30:2017, example 1 (single helical
+    /// carburised pair: z = 17/103, m_n = 8 mm, α_n = 20°, β = 15.8°, x = 0.145/0, basic
+    /// rack h_fP = 1.4 m_n, solid blanks, C_M = 0.8, line load above 100 N/mm), whose
+    /// published values we take as transcribed with the example's inputs in the open-source
+    /// MATLAB class `MATISO_6336` (`example_01`): c′_th = 17.85584, c′ = 12.37047,
+    /// c_γα = 17.46485 N/(mm µm), z_n = 18.905 / 114.543. The example is helical, so the
+    /// chain is evaluated with its virtual numbers of teeth z_n = z / (cos² β_b cos β) and
+    /// c′ = c′_th C_M C_R C_B cos β; the regression and C_B are the ones `stiffness` uses.
+    /// Tolerance 1e-6 relative: the published values carry seven significant figures
+    /// (half a unit of the last is 3e-7 of c′_th). c_γα = c′ (0.75 ε_α + 0.25) needs the
+    /// example's ε_α, which the transcription does not give; the geometric ε_α at a_w = 500 mm
+    /// without tip shortening (1.54934) reproduces the published c_γα to 2e-4, and the ε_α the
+    /// published c_γα / c′ implies (1.54909) lies 0.016 % below it — the example's tip
+    /// diameters are not available to us, so that last step is checked to 1e-3 only.
+    #[test]
+    fn iso_tr_6336_30_example_1() {
+        let (alpha_n, beta) = (20f64.to_radians(), 15.8f64.to_radians());
+        let alpha_t = (alpha_n.tan() / beta.cos()).atan();
+        let beta_b = (beta.tan() * alpha_t.cos()).atan();
+        let zn = [17.0, 103.0].map(|z| z / (beta_b.cos().powi(2) * beta.cos()));
+        assert!(
+            (zn[0] - 18.905).abs() < 5e-4 && (zn[1] - 114.543).abs() < 5e-4,
+            "{zn:?}"
+        );
+        let c_th = 1.0 / q_prime(zn, [0.145, 0.0]);
+        assert!((c_th / 17.85584 - 1.0).abs() < 1e-6, "c′_th {c_th}");
+        let c_b = basic_rack_factor(1.4, 20.0);
+        assert!((c_b - 0.9).abs() < 1e-15);
+        let c_prime = c_th * 0.8 * 1.0 * c_b * beta.cos();
+        assert!((c_prime / 12.37047 - 1.0).abs() < 1e-6, "c′ {c_prime}");
+        // Transverse geometry at a_w = 500 mm, tips d + 2 m_n (1 + x).
+        let m_t = 8.0 / beta.cos();
+        let inv = |a: f64| a.tan() - a;
+        let a0 = 0.5 * m_t * 120.0;
+        let alpha_wt = (a0 * alpha_t.cos() / 500.0).acos();
+        let r = [17.0, 103.0].map(|z| 0.5 * m_t * z);
+        let rb = r.map(|r| r * alpha_t.cos());
+        let ra = [r[0] + 8.0 * 1.145, r[1] + 8.0];
+        let eps = ((ra[0] * ra[0] - rb[0] * rb[0]).sqrt() + (ra[1] * ra[1] - rb[1] * rb[1]).sqrt()
+            - 500.0 * alpha_wt.sin())
+            / (PI * m_t * alpha_t.cos());
+        // The working angle from the profile shift agrees with the given centre distance.
+        let aw_shift = inverse_involute(inv(alpha_t) + 2.0 * alpha_n.tan() * 0.145 / 120.0);
+        assert!((a0 * alpha_t.cos() / aw_shift.cos() - 500.0).abs() < 0.01);
+        let c_ga = c_prime * (0.75 * eps + 0.25);
+        assert!(
+            (c_ga / 17.46485 - 1.0).abs() < 1e-3,
+            "c_γα {c_ga} (ε_α {eps})"
+        );
     }
 
     #[test]
