@@ -296,7 +296,7 @@ mod tests {
     /// Tolerance 1e-6 relative: the published values carry seven significant figures
     /// (half a unit of the last is 3e-7 of c′_th). c_γα = c′ (0.75 ε_α + 0.25) needs the
     /// example's ε_α, which the transcription does not give; the geometric ε_α at a_w = 500 mm
-    /// without tip shortening (1.54934) reproduces the published c_γα to 2e-4, and the ε_α the
+    /// without tip shortening (1.54934) reproduces the published c_γα to 1.3e-4, and the ε_α the
     /// published c_γα / c′ implies (1.54909) lies 0.016 % below it — the example's tip
     /// diameters are not available to us, so that last step is checked to 1e-3 only.
     #[test]
