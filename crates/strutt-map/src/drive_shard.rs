@@ -413,7 +413,7 @@ pub fn check_shards(
         }),
     };
     let n = shard_of(&reference)?.n;
-    let mut slots: Vec<Option<DriveShardFile>> = vec![None; n];
+    let mut keyed = Vec::with_capacity(shards.len());
     for s in shards {
         if s.header.tool_version != strutt_model::VERSION {
             return Err(ShardError::Version {
@@ -444,32 +444,9 @@ pub fn check_shards(
                 },
             });
         }
-        match &slots[id.k - 1] {
-            Some(prev) => {
-                return Err(ShardError::Duplicate {
-                    k: id.k,
-                    n,
-                    first: prev.path.clone(),
-                    second: s.path.clone(),
-                });
-            }
-            None => slots[id.k - 1] = Some(s),
-        }
+        keyed.push((id.k, s.path.clone(), s));
     }
-    let missing: Vec<usize> = (1..=n).filter(|k| slots[k - 1].is_none()).collect();
-    if !missing.is_empty() {
-        return Err(ShardError::Missing {
-            found: n - missing.len(),
-            missing,
-            n,
-            dirs: inputs
-                .iter()
-                .map(|p| p.display().to_string())
-                .collect::<Vec<_>>()
-                .join(", "),
-        });
-    }
-    let shards: Vec<DriveShardFile> = slots.into_iter().flatten().collect();
+    let shards = crate::shard::in_shard_order(n, keyed, inputs)?;
     Ok((shards[0].header.identity.clone(), shards))
 }
 

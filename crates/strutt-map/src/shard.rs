@@ -907,21 +907,36 @@ pub fn check_shards(
             }
         }
     }
-    let n = ref_id.n;
-    let mut slots: Vec<Option<ShardFile>> = vec![None; n];
-    for s in shards {
-        let id = shard_of(&s)?;
-        match &slots[id.k - 1] {
-            Some(prev) => {
-                return Err(ShardError::Duplicate {
-                    k: id.k,
-                    n,
-                    first: prev.path.clone(),
-                    second: s.path.clone(),
-                });
-            }
-            None => slots[id.k - 1] = Some(s),
+    let keyed = shards
+        .into_iter()
+        .map(|s| Ok((shard_of(&s)?.k, s.path.clone(), s)))
+        .collect::<Result<Vec<_>, ShardError>>()?;
+    let shards = in_shard_order(ref_id.n, keyed, inputs)?;
+    let identity = shards[0].header.identity.clone();
+    let cost = shards[0].header.cost_model;
+    Ok((identity, cost, shards))
+}
+
+/// Put shards 1…n in order: `keyed` holds each file's shard number k, its path and its
+/// contents. A k seen twice is [`ShardError::Duplicate`] (naming both files), a k never seen
+/// [`ShardError::Missing`] (naming the input directories). Shared by the single-mesh and the
+/// drive shard files, whose headers differ.
+pub(crate) fn in_shard_order<T>(
+    n: usize,
+    keyed: Vec<(usize, PathBuf, T)>,
+    inputs: &[PathBuf],
+) -> Result<Vec<T>, ShardError> {
+    let mut slots: Vec<Option<(PathBuf, T)>> = (0..n).map(|_| None).collect();
+    for (k, path, item) in keyed {
+        if let Some((prev, _)) = &slots[k - 1] {
+            return Err(ShardError::Duplicate {
+                k,
+                n,
+                first: prev.clone(),
+                second: path,
+            });
         }
+        slots[k - 1] = Some((path, item));
     }
     let missing: Vec<usize> = (1..=n).filter(|k| slots[k - 1].is_none()).collect();
     if !missing.is_empty() {
@@ -936,10 +951,7 @@ pub fn check_shards(
                 .join(", "),
         });
     }
-    let shards: Vec<ShardFile> = slots.into_iter().flatten().collect();
-    let identity = shards[0].header.identity.clone();
-    let cost = shards[0].header.cost_model;
-    Ok((identity, cost, shards))
+    Ok(slots.into_iter().flatten().map(|(_, item)| item).collect())
 }
 
 /// Check each shard's range against the cut of `spec` (a shard from a build with another
