@@ -15,7 +15,9 @@ use strutt_report::ReportError;
 /// the cross-check; the Campbell diagram (with gear data); and the findings, each with its
 /// numbers. A summary at the top states the verdict, the resonances in the speed range,
 /// failed cross-checks and anything that could not be computed. Every table of the report
-/// is also written as CSV: DIR/tables/NN_<section>.csv. Default DIR: reports/out/<case name>/.
+/// is also written as CSV: DIR/tables/NN_<section>.csv; the steady response over the speed
+/// range (the curve `strutt frc` traces, with rpm, Hz, µm, N and K_v columns when the case
+/// has gear data) as DIR/tables/steady_range.csv. Default DIR: reports/out/<case name>/.
 ///
 /// Exit codes: 0 the report is written and every cross-check row passes; 1 the report is
 /// written but a cross-check failed (its summary says which); 2 bad input (nothing written);
@@ -71,6 +73,13 @@ pub fn run(args: Args) -> Result<u8, CliError> {
     write_atomic(&out.join("results.json"), json.as_bytes())?;
     for (name, csv) in table_csvs(&report.doc) {
         write_atomic(&out.join("tables").join(name), csv.as_bytes())?;
+    }
+    for t in &report.data_tables {
+        let mut csv = crate::common::Csv::new(&t.header);
+        for row in &t.rows {
+            csv.row(row.clone());
+        }
+        write_atomic(&out.join("tables").join(&t.file), csv.to_text().as_bytes())?;
     }
     write_atomic(&out.join("report.md"), report.doc.markdown().as_bytes())?;
     let index = out.join("index.html");

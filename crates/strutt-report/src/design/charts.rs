@@ -143,7 +143,7 @@ pub fn time_charts(
             let h = &s.history;
             let n = h.tau.partition_point(|&t| t <= end);
             Series {
-                name: format!("ζ = {}", s.params.zeta),
+                name: format!("ζ = {}", strutt_model::view::sig4(s.params.zeta)),
                 points: decimate_minmax(&h.tau[..n], &h.x[..n], 3000),
                 style: LineStyle::Solid,
                 color: Some(i),
@@ -510,7 +510,7 @@ pub fn backlash_charts(case: &Case, r: &Results, frc: &Frc) -> Vec<(String, Char
         color: Some(0),
     }];
     series.extend(curve_series(
-        &format!("backlash b/l_c = {}", c.backlash),
+        &format!("backlash b/l_c = {}", strutt_model::view::sig4(c.backlash)),
         &pts,
         1,
     ));

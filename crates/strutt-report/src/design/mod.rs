@@ -55,6 +55,19 @@ pub struct Report {
     pub figures: Vec<(String, Chart)>,
     /// The document.
     pub doc: Doc,
+    /// Data tables written beside the document's tables (`tables/<file>`), full precision.
+    pub data_tables: Vec<DataTable>,
+}
+
+/// A machine-readable table of the report (CSV), numbers at full precision.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DataTable {
+    /// File name under `tables/`.
+    pub file: String,
+    /// Column names (with units).
+    pub header: Vec<String>,
+    /// Rows (as many fields as the header).
+    pub rows: Vec<Vec<String>>,
 }
 
 fn options_of(case: &Case) -> ReportOptions {
@@ -169,6 +182,10 @@ fn hb_point(p: &Params) -> Option<HbPoint> {
         mean_force_residual: r.mean_force_residual,
         spectral_radius: r.stability.spectral_radius,
         stable: r.stability.stable,
+        force: r.force,
+        contact: r.contact,
+        separated_fraction: r.separated_fraction,
+        method: r.method,
     })
 }
 
@@ -280,7 +297,8 @@ pub fn build(case: &Case, progress: &dyn Fn(&str)) -> Result<Report, ReportError
     let (sim, zeta_sims, kappa_sims) = simulations(case, &opts, &kappa_params)?;
     let time_response = time_section(p, &sim);
     progress("harmonic-balance steady state");
-    let steady_state = steady_section(p, &range, &time_response, &mut missing);
+    let (steady_state, range_frc) =
+        steady_section(case, &range, &sim, &time_response, &mut missing);
     progress("parametric studies");
     let studies = studies_section(
         p,
@@ -292,7 +310,8 @@ pub fn build(case: &Case, progress: &dyn Fn(&str)) -> Result<Report, ReportError
         &kappa_params,
     )?;
     progress("conventional pair with backlash");
-    let (backlash, backlash_frc) = backlash_section(case, &opts, &mut missing);
+    let (backlash, backlash_frc) =
+        backlash_section(case, &opts, range_frc.as_ref(), &mut missing);
     progress("cross-check");
     let crosscheck = crosscheck_section(case, &mut missing);
     let campbell = campbell_section(case, &range);
@@ -339,10 +358,12 @@ pub fn build(case: &Case, progress: &dyn Fn(&str)) -> Result<Report, ReportError
         ));
     }
     let doc = text::document(&results, &figures);
+    let data_tables = range_table(&results).into_iter().collect();
     Ok(Report {
         results,
         figures,
         doc,
+        data_tables,
     })
 }
 
@@ -531,20 +552,38 @@ fn simulations(
     Ok((sim, zeta_sims, kappa_sims))
 }
 
-/// Section 5: the steady state by harmonic balance at the operating point and over the range.
+/// Section 5: the steady state by harmonic balance at the operating point and over the range
+/// (and, with gear data, in µm and N); also the range's frequency-response curve, returned
+/// for reuse by section 7 when it is the same curve.
 fn steady_section(
-    p: &Params,
+    case: &Case,
     range: &OperatingRange,
+    sim: &Simulation,
     time_response: &TimeResponse,
     missing: &mut Vec<String>,
-) -> SteadyState {
+) -> (SteadyState, Option<strutt_hb::Frc>) {
+    let p = &case.params;
     let hb = hb_point(p);
     if hb.is_none() {
         missing.push(format!(
             "harmonic-balance response at Ω = {} did not converge",
-            p.omega
+            strutt_model::view::sig4(p.omega)
         ));
     }
+    let rk4_force = last_period_force(p, sim);
+    let scales = strutt_model::Scales::new(case.conversion.as_ref(), p);
+    let physical = scales.as_ref().and_then(|sc| {
+        let st = &time_response.steady;
+        Some(SteadyPhysicalSection {
+            static_deflection_um: sc.micrometres(p.fbar),
+            backlash_um: sc.micrometres(p.backlash),
+            mean_force_n: sc.mean_force,
+            rk4: SteadyPhysical::of(sc, p.omega, st.mean, st.min, st.max, &rk4_force?),
+            hb: hb
+                .as_ref()
+                .map(|h| SteadyPhysical::of(sc, h.omega, h.mean, h.min, h.max, &h.force)),
+        })
+    });
     let range_omegas: Vec<f64> = if range.omega[1] > range.omega[0] {
         Axis {
             min: range.omega[0],
@@ -556,11 +595,6 @@ fn steady_section(
         vec![range.omega[0]]
     };
     let range_curve = curve(p, &range_omegas);
-    let range_max = range_curve
-        .iter()
-        .filter(|c| c.amplitude.is_finite())
-        .max_by(|a, b| a.amplitude.total_cmp(&b.amplitude))
-        .cloned();
     let range_failures: Vec<CurvePoint> = range_curve
         .iter()
         .filter(|c| c.failure.is_some())
@@ -573,16 +607,276 @@ fn steady_section(
             range_curve.len()
         ));
     }
-    SteadyState {
+    // The largest amplitude over the range: from the curve `strutt frc` traces over the same
+    // range (same solver, options and [frc] harmonics), refined between its points.
+    let frc = (range.omega[1] > range.omega[0])
+        .then(|| {
+            let mut fo = FrcOptions::new(p, range.omega[0], range.omega[1]);
+            if let Some(h) = case.file.frc.as_ref().and_then(|f| f.harmonics) {
+                fo.harmonics = strutt_hb::Harmonics::Fixed(h);
+            }
+            frequency_response(p, &fo)
+        })
+        .and_then(|r| match r {
+            Ok(f) => Some(f),
+            Err(e) => {
+                missing.push(format!(
+                    "frequency-response curve over the operating range: {e}; the largest amplitude is taken from the {RANGE_POINTS}-point curve"
+                ));
+                None
+            }
+        });
+    let range_response: Vec<RangePoint> = frc
+        .as_ref()
+        .map(|f| {
+            f.points
+                .iter()
+                .map(|q| RangePoint {
+                    omega: q.omega,
+                    amplitude: q.amplitude,
+                    mean: q.mean,
+                    min: q.xmin,
+                    max: q.xmax,
+                    stable: q.stable,
+                    contact: q.contact,
+                    force: q.force,
+                    physical: scales
+                        .as_ref()
+                        .map(|sc| SteadyPhysical::of(sc, q.omega, q.mean, q.xmin, q.xmax, &q.force)),
+                })
+                .collect()
+        })
+        .unwrap_or_default();
+    let range_max = match &frc {
+        Some(f) => range_maximum(p, f, scales.as_ref()),
+        None => range_curve
+            .iter()
+            .filter(|c| c.amplitude.is_finite())
+            .max_by(|a, b| a.amplitude.total_cmp(&b.amplitude))
+            .and_then(|c| {
+                let q = p.with_omega(c.omega);
+                let r = periodic_response(&q, &ResponseOptions::default()).ok()?;
+                Some(RangeMax::of(&r, scales.as_ref(), c.clone(), "the operating-range curve", false))
+            }),
+    };
+    let steady = SteadyState {
         range_failures,
         hb_vs_rk4_peak_to_peak: hb.as_ref().map(|h| {
             let rk = time_response.steady.peak_to_peak;
             (2.0 * h.amplitude - rk).abs() / rk.abs().max(f64::MIN_POSITIVE)
         }),
         hb,
+        rk4_force,
+        physical,
         range_curve,
         range_max,
+        range_response,
+        range_method: frc.as_ref().map(|f| match f.method {
+            strutt_hb::SolverMethod::PiecewiseExact => "exact piecewise flow".to_string(),
+            strutt_hb::SolverMethod::HarmonicBalance => {
+                format!("harmonic balance, H = {}", f.harmonics)
+            }
+        }),
+    };
+    (steady, frc)
+}
+
+/// Mesh-force statistics of the last simulated period (θ = Ωτ, each instant once).
+fn last_period_force(p: &Params, sim: &Simulation) -> Option<strutt_model::ForceStats> {
+    let h = &sim.history;
+    let n = h.x.len().checked_sub(1)?;
+    let m = h.steps_per_period;
+    if m == 0 || n < m {
+        return None;
     }
+    strutt_model::ForceStats::from_samples(
+        p,
+        (n - m..n).map(|k| (p.omega * h.tau[k], h.x[k], h.v[k])),
+    )
+}
+
+/// Golden-section steps of the refinement of the range maximum (bracket × 0.618^n).
+pub const RANGE_MAX_REFINE_STEPS: usize = 40;
+
+/// The largest amplitude of the continuation curve `f` and, where the curve is single-valued
+/// about it (Ω monotone over the neighbouring points), refined by golden section on the
+/// periodic response between the neighbours — accepted only if the response at the
+/// curve's own point reproduces it (same branch) to 1e-7 relative.
+fn range_maximum(
+    p: &Params,
+    f: &strutt_hb::Frc,
+    scales: Option<&strutt_model::Scales>,
+) -> Option<RangeMax> {
+    let (i, best) = f
+        .points
+        .iter()
+        .enumerate()
+        .filter(|(_, q)| q.amplitude.is_finite())
+        .max_by(|a, b| a.1.amplitude.total_cmp(&b.1.amplitude))?;
+    let curve_max = CurvePoint {
+        omega: best.omega,
+        amplitude: best.amplitude,
+        stable: best.stable,
+        failure: None,
+    };
+    let ro = ResponseOptions {
+        harmonics: (f.method == strutt_hb::SolverMethod::HarmonicBalance)
+            .then_some(strutt_hb::Harmonics::Fixed(f.harmonics)),
+        method: Some(f.method),
+        ..ResponseOptions::default()
+    };
+    let at = |w: f64| periodic_response(&p.with_omega(w), &ro).ok();
+    let from_point = |why: &str| {
+        Some(RangeMax {
+            omega: best.omega,
+            amplitude: best.amplitude,
+            stable: best.stable,
+            mean: best.mean,
+            min: best.xmin,
+            max: best.xmax,
+            force: best.force,
+            physical: scales.map(|sc| {
+                SteadyPhysical::of(sc, best.omega, best.mean, best.xmin, best.xmax, &best.force)
+            }),
+            refined: false,
+            how: why.to_string(),
+            curve_max: curve_max.clone(),
+        })
+    };
+    if i == 0 || i + 1 >= f.points.len() {
+        return from_point("a continuation point at the end of the range");
+    }
+    let (w0, w1, w2) = (f.points[i - 1].omega, best.omega, f.points[i + 1].omega);
+    if (w1 - w0) * (w2 - w1) <= 0.0 {
+        return from_point("a continuation point next to a fold (the curve is not single-valued there)");
+    }
+    let same = at(w1).filter(|r| {
+        (r.amplitude - best.amplitude).abs() <= 1e-7 * best.amplitude.abs().max(1e-300)
+    });
+    if same.is_none() {
+        return from_point("a continuation point (the single-point solver reaches another orbit there)");
+    }
+    let (mut a, mut b) = (w0.min(w2), w0.max(w2));
+    let g = 0.5 * (5f64.sqrt() - 1.0);
+    let amp = |w: f64| at(w).map_or(f64::NEG_INFINITY, |r| r.amplitude);
+    let (mut c, mut d) = (b - g * (b - a), a + g * (b - a));
+    let (mut fc, mut fd) = (amp(c), amp(d));
+    for _ in 0..RANGE_MAX_REFINE_STEPS {
+        if fc >= fd {
+            b = d;
+            d = c;
+            fd = fc;
+            c = b - g * (b - a);
+            fc = amp(c);
+        } else {
+            a = c;
+            c = d;
+            fc = fd;
+            d = a + g * (b - a);
+            fd = amp(d);
+        }
+    }
+    let w = if fc >= fd { c } else { d };
+    match at(w) {
+        Some(r) if r.amplitude > best.amplitude => Some(RangeMax::of(
+            &r,
+            scales,
+            curve_max,
+            &format!(
+                "refined between the continuation points at Ω = {} and {} (golden section, {RANGE_MAX_REFINE_STEPS} steps)",
+                strutt_model::view::sig4(w0.min(w2)),
+                strutt_model::view::sig4(w0.max(w2))
+            ),
+            true,
+        )),
+        _ => from_point("a continuation point (no larger amplitude between its neighbours)"),
+    }
+}
+
+/// The steady response over the operating range as a CSV table: Ω, amplitude, extremes,
+/// stability, contact and force and, with gear data, rpm, Hz, µm, N and K_v (full
+/// precision). `None` without a range curve.
+fn range_table(r: &Results) -> Option<DataTable> {
+    let pts = &r.steady_state.range_response;
+    if pts.is_empty() {
+        return None;
+    }
+    let n = |x: f64| format!("{x}");
+    let phys = pts.iter().all(|q| q.physical.is_some());
+    let mut header: Vec<String> = [
+        "omega",
+        "amplitude",
+        "mean",
+        "min",
+        "max",
+        "stable",
+        "contact",
+        "force_min",
+        "force_mean",
+        "force_max",
+        "separation_fraction",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    if phys {
+        header.extend(
+            [
+                "pinion_rpm",
+                "mesh_hz",
+                "dte_mean_um",
+                "dte_min_um",
+                "dte_max_um",
+                "dte_peak_to_peak_um",
+                "dte_amplitude_um",
+                "force_min_n",
+                "force_mean_n",
+                "force_max_n",
+                "dynamic_factor",
+            ]
+            .iter()
+            .map(|s| s.to_string()),
+        );
+    }
+    let rows = pts
+        .iter()
+        .map(|q| {
+            let mut row = vec![
+                n(q.omega),
+                n(q.amplitude),
+                n(q.mean),
+                n(q.min),
+                n(q.max),
+                q.stable.to_string(),
+                text::contact_name(q.contact).to_string(),
+                n(q.force.min),
+                n(q.force.mean),
+                n(q.force.max),
+                n(q.force.separation_fraction),
+            ];
+            if let (true, Some(ph)) = (phys, &q.physical) {
+                row.extend([
+                    n(ph.point.rpm),
+                    n(ph.point.mesh_hz),
+                    n(ph.dte_mean_um),
+                    n(ph.point.dte_min_um),
+                    n(ph.point.dte_max_um),
+                    n(ph.dte_peak_to_peak_um),
+                    n(ph.point.dte_amplitude_um),
+                    n(ph.point.force_min_n),
+                    n(ph.point.force_mean_n),
+                    n(ph.point.force_max_n),
+                    ph.point.dynamic_factor.map_or_else(|| "none".into(), n),
+                ]);
+            }
+            row
+        })
+        .collect();
+    Some(DataTable {
+        file: "steady_range.csv".into(),
+        header,
+        rows,
+    })
 }
 
 /// Section 6: the parametric studies over ζ and κ (rows from the RK4 runs, curves by
@@ -657,15 +951,20 @@ fn studies_section(
 }
 
 fn stiffness_text(s: &MeshStiffness) -> String {
+    use text::g;
     match s {
         MeshStiffness::Cosine { kappa, phase } => {
-            format!("cosine: k = 1 + κ cos(Ωτ + φ), κ = {kappa}, φ = {phase}")
+            format!(
+                "cosine: k = 1 + κ cos(Ωτ + φ), κ = {}, φ = {}",
+                g(*kappa),
+                g(*phase)
+            )
         }
         MeshStiffness::Fourier { harmonics } => format!(
             "Fourier series: k = 1 + Σ κ_j cos(jΩτ + φ_j), {}",
             harmonics
                 .iter()
-                .map(|h| format!("κ_{} = {}", h.order, h.amplitude))
+                .map(|h| format!("κ_{} = {}", h.order, g(h.amplitude)))
                 .collect::<Vec<_>>()
                 .join(", ")
         ),
@@ -674,7 +973,11 @@ fn stiffness_text(s: &MeshStiffness) -> String {
             stiffness_ratio,
             phase,
         } => format!(
-            "rectangular spur-mesh wave: ε_α = {contact_ratio}, k_s/k_d = {stiffness_ratio}, φ = {phase}"
+            "rectangular spur-mesh wave: ε_α = {}, k_s/k_d = {} (peak-to-peak variation Δk_pp = {} %), φ = {}",
+            g(*contact_ratio),
+            g(*stiffness_ratio),
+            g(100.0 * strutt_map::spec::peak_to_peak(s)),
+            g(*phase)
         ),
     }
 }
@@ -800,6 +1103,7 @@ fn time_section(p: &Params, sim: &Simulation) -> TimeResponse {
 fn backlash_section(
     case: &Case,
     opts: &ReportOptions,
+    reuse: Option<&strutt_hb::Frc>,
     missing: &mut Vec<String>,
 ) -> (
     Backlash,
@@ -831,7 +1135,10 @@ fn backlash_section(
         ..p.clone()
     };
     let fo = FrcOptions::new(&pb, window[0], window[1]);
-    let frc = match frequency_response(&pb, &fo) {
+    // The operating range's curve (section 5) when it is this one: same parameters, window
+    // and options.
+    let same = reuse.filter(|f| pb == *p && f.options == fo);
+    let frc = match same.map_or_else(|| frequency_response(&pb, &fo), |f| Ok(f.clone())) {
         Ok(f) => f,
         Err(e) => {
             missing.push(format!("backlash frequency-response curve: {e}"));

@@ -5,7 +5,8 @@ use crate::margin::{MarginReport, OpenTongue, OperatingRange};
 use serde::Serialize;
 use strutt_floquet::{FloquetResult, Verdict};
 use strutt_map::TongueKind;
-use strutt_model::{Conversion, GearData, Params};
+use strutt_hb::ContactState;
+use strutt_model::{Conversion, ForceStats, GearData, Params, PhysicalPoint, Scales};
 use strutt_sim::{HarmonicAmplitude, SpectrumLine, SteadyStats};
 
 /// Provenance and everything the report states.
@@ -255,6 +256,135 @@ pub struct HbPoint {
     pub spectral_radius: f64,
     /// Stable.
     pub stable: bool,
+    /// Mesh-force statistics of the orbit, F / (k_m l_c) (strutt_model::view).
+    pub force: ForceStats,
+    /// Contact state of the orbit.
+    pub contact: ContactState,
+    /// Fraction of the period with the teeth separated.
+    pub separated_fraction: f64,
+    /// The solver (harmonic balance, or shooting on the exact piecewise flow).
+    pub method: strutt_hb::SolverMethod,
+}
+
+/// The steady state at one speed in physical units (cases with gear data and a length
+/// scale): [`PhysicalPoint`] (rpm, Hz, DTE min/max/amplitude in µm, mesh force min/mean/max
+/// in N, K_v = max F / F_m, separation fraction) with the DTE's mean and peak-to-peak.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SteadyPhysical {
+    /// rpm, Hz, DTE extremes and amplitude (µm), forces (N), K_v, separation fraction.
+    #[serde(flatten)]
+    pub point: PhysicalPoint,
+    /// Mean DTE x̄ l_c (µm): the static deflection plus, with backlash, the half-width b.
+    pub dte_mean_um: f64,
+    /// Peak-to-peak DTE (max − min) l_c (µm).
+    pub dte_peak_to_peak_um: f64,
+}
+
+impl SteadyPhysical {
+    /// From the scales, Ω, the orbit's mean/min/max x and its force statistics.
+    pub fn of(sc: &Scales, omega: f64, mean: f64, min: f64, max: f64, f: &ForceStats) -> Self {
+        SteadyPhysical {
+            point: sc.point(omega, min, max, f),
+            dte_mean_um: sc.micrometres(mean),
+            dte_peak_to_peak_um: sc.micrometres(max - min),
+        }
+    }
+}
+
+/// Section 5 in physical units: the operating point by RK4 (last period) and by harmonic
+/// balance (or the exact piecewise flow), and the offsets the DTE contains.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SteadyPhysicalSection {
+    /// Static deflection F_m / k_m = F̄ l_c (µm), included in the DTE.
+    pub static_deflection_um: f64,
+    /// Backlash half-width b = b̄ l_c along the line of action (µm), included in the DTE
+    /// (the flanks touch at x = b).
+    pub backlash_um: f64,
+    /// Mean mesh force F_m = F̄ k_m l_c (N), the denominator of K_v.
+    pub mean_force_n: f64,
+    /// RK4, last simulated period.
+    pub rk4: SteadyPhysical,
+    /// The periodic orbit of `hb`.
+    pub hb: Option<SteadyPhysical>,
+}
+
+/// One point of the operating range's frequency-response curve (the curve `strutt frc`
+/// traces over the same range).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RangePoint {
+    /// Ω.
+    pub omega: f64,
+    /// Half peak-to-peak.
+    pub amplitude: f64,
+    /// Mean x.
+    pub mean: f64,
+    /// min x.
+    pub min: f64,
+    /// max x.
+    pub max: f64,
+    /// Floquet-stable orbit.
+    pub stable: bool,
+    /// Contact state.
+    pub contact: ContactState,
+    /// Mesh-force statistics, F / (k_m l_c).
+    pub force: ForceStats,
+    /// In physical units (gear data and a length scale).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub physical: Option<SteadyPhysical>,
+}
+
+/// The largest steady amplitude over the operating range.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RangeMax {
+    /// Ω.
+    pub omega: f64,
+    /// Half peak-to-peak.
+    pub amplitude: f64,
+    /// Floquet-stable orbit.
+    pub stable: bool,
+    /// Mean x.
+    pub mean: f64,
+    /// min x.
+    pub min: f64,
+    /// max x.
+    pub max: f64,
+    /// Mesh-force statistics, F / (k_m l_c).
+    pub force: ForceStats,
+    /// In physical units (gear data and a length scale).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub physical: Option<SteadyPhysical>,
+    /// Whether it was refined between the curve's points (else: a point of the curve).
+    pub refined: bool,
+    /// Where it comes from, in words.
+    pub how: String,
+    /// The largest point of the continuation curve itself (= `strutt frc`'s largest point
+    /// over the same range).
+    pub curve_max: CurvePoint,
+}
+
+impl RangeMax {
+    /// From a periodic response.
+    pub fn of(
+        r: &strutt_hb::PeriodicResponse,
+        sc: Option<&Scales>,
+        curve_max: CurvePoint,
+        how: &str,
+        refined: bool,
+    ) -> Self {
+        RangeMax {
+            omega: r.omega,
+            amplitude: r.amplitude,
+            stable: r.stability.stable,
+            mean: r.mean,
+            min: r.min,
+            max: r.max,
+            force: r.force,
+            physical: sc.map(|sc| SteadyPhysical::of(sc, r.omega, r.mean, r.min, r.max, &r.force)),
+            refined,
+            how: how.into(),
+            curve_max,
+        }
+    }
 }
 
 /// One point of a response curve.
@@ -311,12 +441,22 @@ pub struct SteadyState {
     pub hb: Option<HbPoint>,
     /// |HB − RK4| / RK4 of the peak-to-peak.
     pub hb_vs_rk4_peak_to_peak: Option<f64>,
-    /// Response over the operating range (HB).
+    /// Mesh-force statistics of the RK4 run's last period, F / (k_m l_c).
+    pub rk4_force: Option<ForceStats>,
+    /// The operating point in physical units (gear data and a length scale).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub physical: Option<SteadyPhysicalSection>,
+    /// Response over the operating range at fixed speeds (the chart's curve).
     pub range_curve: Vec<CurvePoint>,
     /// The points of `range_curve` that could not be computed, with the reason.
     pub range_failures: Vec<CurvePoint>,
-    /// Largest amplitude over the range and its Ω.
-    pub range_max: Option<CurvePoint>,
+    /// Largest amplitude over the range: from `range_response`, refined between its points.
+    pub range_max: Option<RangeMax>,
+    /// The frequency-response curve over the operating range, as `strutt frc` traces it
+    /// (also written as tables/steady_range.csv).
+    pub range_response: Vec<RangePoint>,
+    /// Its solver ("exact piecewise flow" or "harmonic balance, H = …").
+    pub range_method: Option<String>,
 }
 
 /// One row of a parametric study.

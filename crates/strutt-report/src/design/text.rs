@@ -27,6 +27,62 @@ pub fn g(x: f64) -> String {
     }
 }
 
+/// The case's physical scales (gear data and a length scale), if any.
+fn scales(r: &Results) -> Option<strutt_model::Scales> {
+    strutt_model::Scales::new(r.conversion.as_ref(), &r.params)
+}
+
+/// " (X µm)" for a displacement x in units of l_c, when the case has a length scale.
+fn um_text(r: &Results, x: f64) -> String {
+    scales(r).map_or_else(String::new, |sc| format!(" ({} µm)", g(sc.micrometres(x))))
+}
+
+/// An amplitude (units of l_c) with its µm when the case has a length scale.
+fn amp(r: &Results, x: f64) -> String {
+    format!("{}{}", g(x), um_text(r, x))
+}
+
+/// " (X ms)" for a non-dimensional time, when the case has gear data.
+fn ms_text(r: &Results, tau: Option<f64>) -> String {
+    match (scales(r), tau) {
+        (Some(sc), Some(t)) => format!(" ({} ms)", g(1e3 * t / sc.omega_n)),
+        _ => String::new(),
+    }
+}
+
+/// Whether the stiffness study's axis is κ of the cosine (else Δk_pp in %).
+fn kappa_cosine(r: &Results) -> bool {
+    strutt_map::spec::kappa_is_cosine(&r.params.stiffness)
+}
+
+/// The name of the stiffness study's axis: κ (cosine) or Δk_pp (any other shape).
+fn var_sym(r: &Results) -> &'static str {
+    if kappa_cosine(r) { "κ" } else { "Δk_pp" }
+}
+
+/// A value on the stiffness study's axis: κ as a number, Δk_pp in %.
+fn var_val(r: &Results, k: f64) -> String {
+    if kappa_cosine(r) { g(k) } else { pct(k) }
+}
+
+/// "κ = 0.4000" or "Δk_pp = 40.00 %".
+fn var(r: &Results, k: f64) -> String {
+    format!("{} = {}", var_sym(r), var_val(r, k))
+}
+
+/// Forces in N and K_v of a physical point, for text: "mesh force 3120–7088 N, K_v = 1.406".
+fn force_text(ph: &SteadyPhysical) -> String {
+    format!(
+        "mesh force {}–{} N (mean {} N){}",
+        g(ph.point.force_min_n),
+        g(ph.point.force_max_n),
+        g(ph.point.force_mean_n),
+        ph.point
+            .dynamic_factor
+            .map_or_else(String::new, |k| format!(", K_v = {}", g(k)))
+    )
+}
+
 fn opt(x: Option<f64>) -> String {
     x.map_or_else(|| "not settled".into(), g)
 }
@@ -91,17 +147,19 @@ pub fn summary(r: &Results) -> Vec<String> {
     }
     if let Some(m) = &r.steady_state.range_max {
         v.push(format!(
-            "Largest steady amplitude over the range {} (units of l_c{}) at Ω = {}{}.",
+            "Largest steady amplitude over the range {} (units of l_c{}) at Ω = {}{}{}.",
             g(m.amplitude),
-            r.conversion
+            m.physical
                 .as_ref()
-                .and_then(|c| c.length_scale)
-                .map_or(String::new(), |l| format!(
+                .map_or(String::new(), |ph| format!(
                     ", {} µm",
-                    g(m.amplitude * l * 1e6)
+                    g(ph.point.dte_amplitude_um)
                 )),
             g(m.omega),
-            rpm_text(r, m.omega)
+            rpm_text(r, m.omega),
+            m.physical
+                .as_ref()
+                .map_or(String::new(), |ph| format!(": {}", force_text(ph)))
         ));
     }
     match r.crosscheck.pass {
@@ -155,6 +213,30 @@ fn verdict_text(v: strutt_floquet::Verdict) -> &'static str {
     }
 }
 
+/// A Floquet verdict as the rest of the tool words it: "stable", "unstable (flip, μ = −1)", …
+pub fn floquet_verdict_text(
+    v: strutt_floquet::Verdict,
+    i: Option<strutt_floquet::Instability>,
+) -> &'static str {
+    use strutt_floquet::{Instability as I, Verdict as V};
+    match (v, i) {
+        (V::Stable, _) => "stable",
+        (V::Marginal, _) => "marginal (ρ within its error estimate of 1)",
+        (V::Unstable, Some(I::Flip)) => "unstable (flip, μ = −1)",
+        (V::Unstable, Some(I::Divergence)) => "unstable (divergence, μ = +1)",
+        (V::Unstable, Some(I::ComplexPair)) => "unstable (complex pair, |μ| > 1)",
+        (V::Unstable, None) => "unstable",
+    }
+}
+
+/// ", X rpm" (inside a parenthesis) when the case has gear data.
+fn rpm_inner(r: &Results, omega: f64) -> String {
+    match &r.conversion {
+        Some(c) => format!(", {} rpm", g(c.rpm_from_omega(omega))),
+        None => String::new(),
+    }
+}
+
 fn rpm_text(r: &Results, omega: f64) -> String {
     match &r.conversion {
         Some(c) => format!(" ({} rpm)", g(c.rpm_from_omega(omega))),
@@ -201,10 +283,12 @@ fn settling_finding(r: &Results) -> Option<Finding> {
     let tr = &r.time_response;
     let t = tr.settling_time;
     let mut ev = vec![format!(
-        "RK4 at the case's ζ = {}, Ω = {}: settling time τ_s = {} with the {} band ({}).",
+        "RK4 at the case's ζ = {}, Ω = {}{}: settling time τ_s = {}{} with the {} band ({}).",
         g(p.zeta),
         g(p.omega),
+        rpm_text(r, p.omega),
         opt(t),
+        ms_text(r, t),
         pct(tr.settle_fraction),
         tr.settle_definition
     )];
@@ -212,16 +296,24 @@ fn settling_finding(r: &Results) -> Option<Finding> {
         "The same history with other bands: {}.",
         tr.settling_bands
             .iter()
-            .map(|b| format!("{} band → τ_s = {}", pct(b.fraction), opt(b.time)))
+            .map(|b| format!(
+                "{} band → τ_s = {}{}",
+                pct(b.fraction),
+                opt(b.time),
+                ms_text(r, b.time)
+            ))
             .collect::<Vec<_>>()
             .join("; ")
     ));
     if let Some(e) = tr.envelope_estimate {
         ev.push(format!(
-            "The free vibration decays like e^(−ζτ) (time constant 1/ζ = {}); starting at rest its amplitude is the deviation from the periodic orbit, so the envelope reaches the band at τ ≈ ln(A₀/band)/ζ = {} — the settling time is set by ζ and by how far the start is from the steady orbit (here the static deflection F̄ = {}), not by ζ alone.",
+            "The free vibration decays like e^(−ζτ) (time constant 1/ζ = {}{}); starting at rest its amplitude is the deviation from the periodic orbit, so the envelope reaches the band at τ ≈ ln(A₀/band)/ζ = {}{} — the settling time is set by ζ and by how far the start is from the steady orbit (here the static deflection F̄ = {}{}), not by ζ alone.",
             g(1.0 / p.zeta.max(f64::MIN_POSITIVE)),
+            ms_text(r, Some(1.0 / p.zeta.max(f64::MIN_POSITIVE))),
             g(e),
-            g(p.fbar)
+            ms_text(r, Some(e)),
+            g(p.fbar),
+            um_text(r, p.fbar)
         ));
     }
     if let Some(lo) = st
@@ -231,9 +323,10 @@ fn settling_finding(r: &Results) -> Option<Finding> {
         .min_by(|a, b| a.value.total_cmp(&b.value))
     {
         ev.push(format!(
-            "For contrast, the study's smallest damping ζ = {} settles at τ_s = {}.",
+            "For contrast, the study's smallest damping ζ = {} settles at τ_s = {}{}.",
             g(lo.value),
-            opt(lo.settling_time)
+            opt(lo.settling_time),
+            ms_text(r, lo.settling_time)
         ));
     }
     let assessment = match t {
@@ -260,10 +353,10 @@ fn largest_kappa_finding(r: &Results) -> Option<Finding> {
         let kv = row.value;
         let open = &r.maps.open_at_study_kappa;
         let mut ev = vec![format!(
-            "At the operating point Ω = {}{} with κ = {}: ρ = {}, margin 1 − ρ = {}, verdict {}{}.",
+            "At the operating point Ω = {}{} with {}: ρ = {}, margin 1 − ρ = {}, verdict {}{}.",
             g(p.omega),
             rpm_text(r, p.omega),
-            g(kv),
+            var(r, kv),
             g(row.spectral_radius),
             g(row.margin),
             verdict_text(row.verdict),
@@ -284,24 +377,26 @@ fn largest_kappa_finding(r: &Results) -> Option<Finding> {
             .all(|w| (w[0] - w[1]).abs() <= 1e-9 * w[0].abs())
         {
             ev.push(format!(
-                "ρ is the same ({}) for every κ of the study: at this Ω the multipliers are a complex pair with |μ| = e^(−ζT) exactly, whatever κ — stiffness variation cannot destabilise the drive here.",
-                g(same[0])
+                "ρ is the same ({}) for every {} of the study: at this Ω the multipliers are a complex pair with |μ| = e^(−ζT) exactly, whatever {} — stiffness variation cannot destabilise the drive here.",
+                g(same[0]),
+                var_sym(r),
+                var_sym(r)
             ));
         }
         if r.maps.study_kappa <= kv {
             if open.is_empty() {
                 ev.push(format!(
-                    "No tongue is open at κ = {} and ζ = {} in the searched Ω range.",
-                    g(kv),
+                    "No tongue is open at {} and ζ = {} in the searched Ω range.",
+                    var(r, kv),
                     g(p.zeta)
                 ));
             }
             for t in open {
                 ev.push(format!(
-                    "Tongue n = {} ({}) is open at κ = {}: unstable for Ω ∈ [{}, {}]{}; it opens at κ = {}.",
+                    "Tongue n = {} ({}) is open at {}: unstable for Ω ∈ [{}, {}]{}; it opens at {}.",
                     t.order,
                     kind_text(t.kind),
-                    g(kv),
+                    var(r, kv),
                     g(t.omega[0]),
                     g(t.omega[1]),
                     match &r.conversion {
@@ -312,15 +407,15 @@ fn largest_kappa_finding(r: &Results) -> Option<Finding> {
                         ),
                         None => String::new(),
                     },
-                    g(t.critical_kappa)
+                    var(r, t.critical_kappa)
                 ));
             }
         }
         return Some(Finding {
             id: "kappa-max-unstable".into(),
             claim: format!(
-                "κ = {} (the study's largest) is \"potentially unstable\" (parametric resonance near certain Ω).",
-                g(kv)
+                "{} (the study's largest) is \"potentially unstable\" (parametric resonance near certain Ω).",
+                var(r, kv)
             ),
             assessment: if row.margin <= 0.0 {
                 Assessment::Holds
@@ -343,12 +438,13 @@ fn damping_amplitude_finding(r: &Results) -> Option<Finding> {
         let (a, b) = (&st.zeta[0], &st.zeta[st.zeta.len() - 1]);
         let red_op = 1.0 - b.steady_amplitude / a.steady_amplitude;
         let mut ev = vec![format!(
-            "At Ω = {} (RK4): amplitude {} at ζ = {} and {} at ζ = {}: a reduction of {}{}.",
+            "At Ω = {} (RK4{}): amplitude {} at ζ = {} and {} at ζ = {}: a reduction of {}{}.",
             g(p.omega),
-            g(a.steady_amplitude),
-            a.value,
-            g(b.steady_amplitude),
-            b.value,
+            rpm_inner(r, p.omega),
+            amp(r, a.steady_amplitude),
+            g(a.value),
+            amp(r, b.steady_amplitude),
+            g(b.value),
             pct(red_op),
             if p.omega < 0.3 && r.campbell.is_none() {
                 " — the drive runs far below resonance, where damping hardly matters"
@@ -377,8 +473,8 @@ fn damping_amplitude_finding(r: &Results) -> Option<Finding> {
                     "Over the Ω sweep ({} to {}, harmonic balance): the reduction from ζ = {} to ζ = {} is largest, {}, at Ω = {}{}; it exceeds 10 % on {} of the sweep (near the resonances Ω ≈ 1, 1/2, … and the tongue Ω ≈ 2) and is below 1 % on {}; at {} sweep points the amplitude grows with ζ.",
                     g(red[0].0),
                     g(red[red.len() - 1].0),
-                    st.zeta_curves[0].value,
-                    st.zeta_curves[st.zeta_curves.len() - 1].value,
+                    g(st.zeta_curves[0].value),
+                    g(st.zeta_curves[st.zeta_curves.len() - 1].value),
                     pct(rm),
                     g(wm),
                     rpm_text(r, wm),
@@ -408,16 +504,17 @@ fn kappa_amplitude_finding(r: &Results) -> Option<Finding> {
     if st.kappa.len() >= 2 {
         let (a, b) = (&st.kappa[0], &st.kappa[st.kappa.len() - 1]);
         let mut ev = vec![format!(
-            "At Ω = {} (RK4): amplitude {} at κ = {} and {} at κ = {} (×{}). Far below resonance (Ω ≪ 1) the response is quasi-static, x ≈ F̄/k(τ): its half range |F̄| (1/k_min − 1/k_max)/2 = {} over the case's stiffness shape (κ₁ = {}; RK4: {}); where the two agree the stiffness modulation of the static deflection, not the STE forcing (η Ω² = {}), dominates.",
+            "At Ω = {} (RK4{}): amplitude {} at {} and {} at {} (×{}). Far below resonance (Ω ≪ 1) the response is quasi-static, x ≈ F̄/k(τ): its half range |F̄| (1/k_min − 1/k_max)/2 = {} over the case's stiffness shape (κ₁ = {}; RK4: {}); where the two agree the stiffness modulation of the static deflection, not the STE forcing (η Ω² = {}), dominates.",
             g(p.omega),
-            g(a.steady_amplitude),
-            a.value,
-            g(b.steady_amplitude),
-            b.value,
+            rpm_inner(r, p.omega),
+            amp(r, a.steady_amplitude),
+            var(r, a.value),
+            amp(r, b.steady_amplitude),
+            var(r, b.value),
             g(b.steady_amplitude / a.steady_amplitude),
-            g(r.time_response.quasi_static_amplitude),
-            r.drive.kappa1,
-            g(r.time_response.steady_amplitude),
+            amp(r, r.time_response.quasi_static_amplitude),
+            g(r.drive.kappa1),
+            amp(r, r.time_response.steady_amplitude),
             g(r.drive.forcing.first().map_or(0.0, |f| f.forcing))
         )];
         let mono_op = st
@@ -451,7 +548,9 @@ fn kappa_amplitude_finding(r: &Results) -> Option<Finding> {
             }
             let unstable_big = c[c.len() - 1].points.iter().filter(|q| !q.stable).count();
             ev.push(format!(
-                "Over the Ω sweep (harmonic balance, stable orbits of all κ): the amplitude grows monotonically with κ at {} of {} Ω points{}; at κ = {} the orbit is unstable at {} of {} sweep points (inside the open tongues).",
+                "Over the Ω sweep (harmonic balance, stable orbits of all {}): the amplitude grows monotonically with {} at {} of {} Ω points{}; at {} the orbit is unstable at {} of {} sweep points (inside the open tongues).",
+                var_sym(r),
+                var_sym(r),
                 mono,
                 total,
                 if exceptions.is_empty() {
@@ -463,7 +562,7 @@ fn kappa_amplitude_finding(r: &Results) -> Option<Finding> {
                         g(exceptions[exceptions.len() - 1])
                     )
                 },
-                c[c.len() - 1].value,
+                var(r, c[c.len() - 1].value),
                 unstable_big,
                 c[c.len() - 1].points.len()
             ));
@@ -473,7 +572,14 @@ fn kappa_amplitude_finding(r: &Results) -> Option<Finding> {
         }
         return Some(Finding {
             id: "kappa-amplitude".into(),
-            claim: "Lower stiffness variation κ reduces the steady-state amplitude.".into(),
+            claim: format!(
+                "Lower stiffness variation {} reduces the steady-state amplitude.",
+                if kappa_cosine(r) {
+                    "κ"
+                } else {
+                    "(peak-to-peak Δk_pp)"
+                }
+            ),
             assessment,
             evidence: ev,
         });
@@ -515,10 +621,13 @@ fn resonances_finding(r: &Results) -> Option<Finding> {
         }
         if let Some(m) = &r.steady_state.range_max {
             ev.push(format!(
-                "The operating-range curve peaks at Ω = {}{} with amplitude {}.",
+                "The operating-range curve peaks at Ω = {}{} with amplitude {}{}.",
                 g(m.omega),
                 rpm_text(r, m.omega),
-                g(m.amplitude)
+                amp(r, m.amplitude),
+                m.physical
+                    .as_ref()
+                    .map_or_else(String::new, |ph| format!(": {}", force_text(ph)))
             ));
         }
         return Some(Finding {
@@ -643,11 +752,13 @@ fn margin_finding(r: &Results) -> Option<Finding> {
             claim: "Parametric-resonance margin over the operating range.".into(),
             assessment: Assessment::Statement,
             evidence: vec![format!(
-                "{}: min 1 − ρ = {} at Ω = {}; κ headroom {}{}; nearest tongue n = {} ({}), {}.",
+                "{}: min 1 − ρ = {} at Ω = {}{}; {} headroom {}{}; nearest tongue n = {} ({}), {}.",
                 if m.pass { "PASS" } else { "FAIL" },
                 g(m.worst_margin.margin),
                 g(m.worst_margin.omega),
-                g(m.min_headroom.headroom),
+                rpm_text(r, m.worst_margin.omega),
+                var_sym(r),
+                var_val(r, m.min_headroom.headroom),
                 if m.min_headroom.lower_bound {
                     " (lower bound: no tongue reaches the range for κ ≤ 1)"
                 } else {
@@ -669,34 +780,46 @@ fn backlash_finding(r: &Results) -> Option<Finding> {
         let mut ev = vec![];
         if let Some(cl) = c.operating_contact_clearance {
             ev.push(format!(
-                "At the operating Ω = {} a pair with backlash b̄ = {} keeps contact: min x − b̄ = {} {} 0.",
+                "At the operating Ω = {}{} a pair with backlash b̄ = {}{} {}: min x − b̄ = {}{} {} 0.",
                 g(p.omega),
+                rpm_text(r, p.omega),
                 g(c.backlash),
+                um_text(r, c.backlash),
+                if cl > 0.0 { "keeps contact" } else { "loses contact" },
                 g(cl),
+                um_text(r, cl),
                 if cl > 0.0 { ">" } else { "≤" }
             ));
         }
         for w in &c.contact_loss {
             ev.push(format!(
-                "The teeth separate for Ω ∈ [{}, {}].",
+                "The teeth separate for Ω ∈ [{}, {}]{}.",
                 g(w[0]),
-                g(w[1])
+                g(w[1]),
+                r.conversion.as_ref().map_or_else(String::new, |cv| format!(
+                    " ({}–{} rpm)",
+                    g(cv.rpm_from_omega(w[0])),
+                    g(cv.rpm_from_omega(w[1]))
+                ))
             ));
         }
         for f in &c.folds {
             ev.push(format!(
-                "Jump (fold) at Ω = {}, amplitude {}.",
+                "Jump (fold) at Ω = {}{}, amplitude {}.",
                 g(f.omega),
-                g(f.amplitude)
+                rpm_text(r, f.omega),
+                amp(r, f.amplitude)
             ));
         }
         if let (Some(a), Some(b)) = (&c.peak, &c.peak_zero_backlash) {
             ev.push(format!(
-                "Peak amplitude {} at Ω = {} with backlash against {} at Ω = {} without.",
-                g(a.amplitude),
+                "Peak amplitude {} at Ω = {}{} with backlash against {} at Ω = {}{} without.",
+                amp(r, a.amplitude),
                 g(a.omega),
-                g(b.amplitude),
-                g(b.omega)
+                rpm_text(r, a.omega),
+                amp(r, b.amplitude),
+                g(b.omega),
+                rpm_text(r, b.omega)
             ));
         }
         return Some(Finding {
@@ -841,6 +964,76 @@ fn drive_section(d: &mut Doc, cx: &Context) {
         for (name, sym, v, unit) in &r.drive.conversion_table {
             rows.push(vec![sym.clone(), name.clone(), g(*v), unit.clone()]);
         }
+        let sc = scales(r);
+        if let Some(t) = gd.torque {
+            rows.push(vec![
+                "T1".into(),
+                "pinion torque".into(),
+                g(t),
+                "N m".into(),
+            ]);
+        }
+        if let Some(sc) = &sc {
+            rows.push(vec![
+                "δ_st = F_m / k_m".into(),
+                "static deflection (= l_c unless the case sets length_scale)".into(),
+                g(sc.micrometres(p.fbar)),
+                "µm".into(),
+            ]);
+        }
+        for e in &gd.ste {
+            let used = p
+                .ste
+                .iter()
+                .find(|h| h.order == e.order)
+                .map(|h| h.amplitude);
+            rows.push(vec![
+                format!("E{}", e.order),
+                format!(
+                    "STE amplitude, order {}{}",
+                    e.order,
+                    match (&sc, used) {
+                        (Some(sc), Some(u)) if (sc.micrometres(u) - 1e6 * e.amplitude).abs()
+                            > 1e-9 * (1e6 * e.amplitude).abs().max(1e-300) =>
+                            format!(" (as used: η{} l_c = {} µm)", e.order, g(sc.micrometres(u))),
+                        _ => String::new(),
+                    }
+                ),
+                g(1e6 * e.amplitude),
+                "µm".into(),
+            ]);
+        }
+        if let Some(b) = gd.backlash {
+            let cos_a = gd.pressure_angle_deg.to_radians().cos();
+            rows.push(vec![
+                "b".into(),
+                "backlash half-width along the line of action (case)".into(),
+                g(1e6 * b),
+                "µm".into(),
+            ]);
+            rows.push(vec![
+                "j_n = 2b".into(),
+                "total backlash, normal (along the line of action)".into(),
+                g(2e6 * b),
+                "µm".into(),
+            ]);
+            rows.push(vec![
+                "j_t = j_n / cos α".into(),
+                "total backlash, circumferential at the pitch circle".into(),
+                g(2e6 * b / cos_a),
+                "µm".into(),
+            ]);
+        }
+        if let Some(sc) = &sc {
+            if p.backlash > 0.0 || gd.backlash.is_some() {
+                rows.push(vec![
+                    "b̄ l_c".into(),
+                    "backlash half-width as used on the line of action".into(),
+                    g(sc.micrometres(p.backlash)),
+                    "µm".into(),
+                ]);
+            }
+        }
         if let (Some(hz), Some(rpm), Some(grpm)) =
             (r.drive.mesh_hz, r.drive.pinion_rpm, r.drive.gear_rpm)
         {
@@ -862,6 +1055,22 @@ fn drive_section(d: &mut Doc, cx: &Context) {
                 g(grpm),
                 "rpm".into(),
             ]);
+        }
+        if let (Some([a, b]), Some([ha, hb])) = (r.drive.range.rpm, r.drive.range_mesh_hz) {
+            if b > a {
+                rows.push(vec![
+                    "n1 range".into(),
+                    "operating pinion speeds".into(),
+                    format!("{}–{}", g(a), g(b)),
+                    "rpm".into(),
+                ]);
+                rows.push(vec![
+                    "f_e range".into(),
+                    "mesh frequencies of the operating range".into(),
+                    format!("{}–{}", g(ha), g(hb)),
+                    "Hz".into(),
+                ]);
+            }
         }
         d.table(&["symbol", "quantity (physical)", "value", "unit"], rows);
         d.p("Conversion: r = m Z cos α / 2, m_e = I1 I2 / (I1 r2² + I2 r1²), ω_n = sqrt(k_m / m_e), mesh frequency ω_e = Z1 Ω1, Ω = ω_e / ω_n, pinion rpm = Ω ω_n 60 / (2π Z1).");
@@ -926,11 +1135,7 @@ fn stability_section(d: &mut Doc, cx: &Context) {
             vec!["margin 1 − ρ".into(), g(f.margin)],
             vec![
                 "verdict".into(),
-                format!(
-                    "{:?} ({})",
-                    f.verdict,
-                    f.instability.map_or("None".into(), |i| format!("{i:?}"))
-                ),
+                floquet_verdict_text(f.verdict, f.instability).to_string(),
             ],
             vec![
                 "det Φ(T) / exact e^(−2ζT)".into(),
@@ -972,9 +1177,55 @@ fn maps_section(d: &mut Doc, cx: &Context) {
         ));
     }
     for m in &r.maps.maps {
-        let crit: Vec<String> = m
+        // Tongues touching the axis (critical value 0: every tongue of the undamped map
+        // starts at Ω = 2/n) are named together; the others one by one (all in results.json).
+        let at_zero: Vec<&CriticalPoint> = m
             .critical
             .iter()
+            .filter(|c| m.plane == "omega_kappa" && c.value.abs() <= 1e-12)
+            .collect();
+        let mut crit: Vec<String> = vec![];
+        if at_zero.len() > 3 {
+            let lo = at_zero.iter().map(|c| c.order).min().unwrap_or(0);
+            let hi = at_zero.iter().map(|c| c.order).max().unwrap_or(0);
+            let every = at_zero.len() as u32 == hi - lo + 1;
+            let centred = at_zero
+                .iter()
+                .all(|c| (c.omega - 2.0 / c.order as f64).abs() <= 1e-3 * c.omega);
+            let (wlo, whi) = at_zero.iter().fold((f64::INFINITY, 0.0f64), |(a, b), c| {
+                (a.min(c.omega), b.max(c.omega))
+            });
+            crit.push(format!(
+                "{} {} {} {ksym} = 0 {} (Ω = {}–{}{})",
+                if every { "every tongue" } else { "the tongues" },
+                if every {
+                    format!("n = {lo}–{hi}")
+                } else {
+                    format!(
+                        "n = {}",
+                        at_zero
+                            .iter()
+                            .map(|c| c.order.to_string())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    )
+                },
+                if every { "touches" } else { "touch" },
+                if centred { "at Ω = 2/n" } else { "" },
+                g(wlo),
+                g(whi),
+                r.conversion.as_ref().map_or_else(String::new, |c| format!(
+                    ", {}–{} rpm",
+                    g(c.rpm_from_omega(wlo)),
+                    g(c.rpm_from_omega(whi))
+                ))
+            ));
+        }
+        let listed = |c: &&CriticalPoint| at_zero.len() <= 3 || !at_zero.contains(c);
+        crit.extend(m
+            .critical
+            .iter()
+            .filter(listed)
             .map(|c| {
                 format!(
                     "n = {}: {} {} at Ω = {}{}",
@@ -992,8 +1243,7 @@ fn maps_section(d: &mut Doc, cx: &Context) {
                     g(c.omega),
                     hz(c.omega)
                 )
-            })
-            .collect();
+            }));
         let speed_range = r.conversion.as_ref().map_or_else(String::new, |c| {
             format!(
                 " = {}–{} rpm",
@@ -1184,27 +1434,143 @@ fn steady_state_section(d: &mut Doc, cx: &Context) {
                 .map_or("–".into(), |a| g(*a)),
         ]);
     }
-    d.table(
-        &["statistic", "RK4 (last period)", "harmonic balance"],
-        rows,
-    );
+    let exact = ss
+        .hb
+        .as_ref()
+        .is_some_and(|h| h.method == strutt_hb::SolverMethod::PiecewiseExact);
+    let orbit_head = if exact {
+        "periodic orbit (exact piecewise flow)"
+    } else {
+        "harmonic balance"
+    };
+    d.table(&["statistic", "RK4 (last period)", orbit_head], rows);
     if let (Some(h), Some(dd)) = (&ss.hb, ss.hb_vs_rk4_peak_to_peak) {
+        if exact {
+            d.p(format!(
+                "Periodic orbit by shooting on the exact piecewise flow (closed-form pieces between the stiffness and contact switches, no truncation), orbit ρ = {} ({}); its peak-to-peak differs from RK4's by {} (relative). Quasi-static estimate |F̄| (1/k_min − 1/k_max)/2 over the stiffness shape = {}.",
+                g(h.spectral_radius),
+                if h.stable { "stable" } else { "unstable" },
+                g(dd),
+                g(t.quasi_static_amplitude)
+            ));
+        } else {
+            d.p(format!(
+                "Harmonic balance with H = {} harmonics (truncation estimate {}), orbit ρ = {} ({}); its peak-to-peak differs from RK4's by {} (relative). Quasi-static estimate |F̄| (1/k_min − 1/k_max)/2 over the stiffness shape = {}.",
+                h.harmonics,
+                g(h.truncation_error),
+                g(h.spectral_radius),
+                if h.stable { "stable" } else { "unstable" },
+                g(dd),
+                g(t.quasi_static_amplitude)
+            ));
+        }
+    }
+    if let Some(ph) = &ss.physical {
+        let col = |f: &dyn Fn(&SteadyPhysical) -> String| {
+            vec![
+                f(&ph.rk4),
+                ph.hb.as_ref().map_or_else(|| "–".into(), |h| f(h)),
+            ]
+        };
+        let row = |name: &str, unit: &str, f: &dyn Fn(&SteadyPhysical) -> String| {
+            let mut v = vec![name.to_string()];
+            v.extend(col(f));
+            v.push(unit.to_string());
+            v
+        };
+        let rows = vec![
+            row("pinion speed", "rpm", &|q| g(q.point.rpm)),
+            row("mesh frequency", "Hz", &|q| g(q.point.mesh_hz)),
+            row("DTE mean", "µm", &|q| g(q.dte_mean_um)),
+            row("DTE min", "µm", &|q| g(q.point.dte_min_um)),
+            row("DTE max", "µm", &|q| g(q.point.dte_max_um)),
+            row("DTE peak-to-peak", "µm", &|q| g(q.dte_peak_to_peak_um)),
+            row("DTE amplitude (half peak-to-peak)", "µm", &|q| {
+                g(q.point.dte_amplitude_um)
+            }),
+            row("mesh force min", "N", &|q| g(q.point.force_min_n)),
+            row("mesh force mean", "N", &|q| g(q.point.force_mean_n)),
+            row("mesh force max", "N", &|q| g(q.point.force_max_n)),
+            row("dynamic factor K_v = F_max / F_m", "–", &|q| {
+                q.point.dynamic_factor.map_or_else(|| "–".into(), g)
+            }),
+            row("teeth separated (fraction of the period)", "%", &|q| {
+                g(100.0 * q.point.separation_fraction)
+            }),
+        ];
+        d.table(
+            &["quantity", "RK4 (last period)", orbit_head, "unit"],
+            rows,
+        );
+        let shown = ph.hb.as_ref().unwrap_or(&ph.rk4);
         d.p(format!(
-            "Harmonic balance with H = {} harmonics (truncation estimate {}), orbit ρ = {} ({}); its peak-to-peak differs from RK4's by {} (relative). Quasi-static estimate |F̄| (1/k_min − 1/k_max)/2 over the stiffness shape = {}.",
-            h.harmonics,
-            g(h.truncation_error),
-            g(h.spectral_radius),
-            if h.stable { "stable" } else { "unstable" },
-            g(dd),
-            g(t.quasi_static_amplitude)
+            "The dynamic transmission error DTE = x l_c is the whole mesh deflection along the line of action, not only its vibration: it includes the static deflection F_m / k_m = {} µm{}, so it oscillates about its mean {} µm (min {}, max {} µm) with an amplitude of {} µm ({} µm peak-to-peak). Mesh force F = k_m l_c [k(θ) f(x) + 2ζ x'] while the teeth touch, 0 while they are separated; F_m = F̄ k_m l_c = {} N is the mean (static) mesh force and K_v = F_max / F_m the dynamic factor. Contact at the operating point: {}.",
+            g(ph.static_deflection_um),
+            if ph.backlash_um > 0.0 {
+                format!(
+                    " and the backlash half-width b = {} µm (the flanks touch at x = b̄)",
+                    g(ph.backlash_um)
+                )
+            } else {
+                String::new()
+            },
+            g(shown.dte_mean_um),
+            g(shown.point.dte_min_um),
+            g(shown.point.dte_max_um),
+            g(shown.point.dte_amplitude_um),
+            g(shown.dte_peak_to_peak_um),
+            g(ph.mean_force_n),
+            ss.hb.as_ref().map_or("not computed", |h| contact_text(h.contact))
         ));
     }
     if let Some(m) = &ss.range_max {
         d.p(format!(
-            "Over the operating range the largest amplitude is {} at Ω = {}{}.",
-            g(m.amplitude),
+            "Over the operating range the largest amplitude is {} at Ω = {}{}{}: {}{}.",
+            amp(r, m.amplitude),
             g(m.omega),
-            rpm_text(r, m.omega)
+            match &r.conversion {
+                Some(c) => format!(
+                    " ({} rpm, mesh {} Hz)",
+                    g(c.rpm_from_omega(m.omega)),
+                    g(c.mesh_hz(m.omega))
+                ),
+                None => String::new(),
+            },
+            m.physical.as_ref().map_or_else(String::new, |ph| format!(
+                ", DTE {}–{} µm, {}",
+                g(ph.point.dte_min_um),
+                g(ph.point.dte_max_um),
+                force_text(ph)
+            )),
+            match &ss.range_method {
+                Some(method) => format!(
+                    "from the frequency-response curve `strutt frc` traces over the same range ({}, {} points), {}",
+                    method,
+                    ss.range_response.len(),
+                    m.how
+                ),
+                None => m.how.clone(),
+            },
+            if m.refined {
+                format!(
+                    "; the curve's own largest point is {} at Ω = {} ({} lower, relative)",
+                    g(m.curve_max.amplitude),
+                    g(m.curve_max.omega),
+                    g((m.amplitude - m.curve_max.amplitude) / m.amplitude)
+                )
+            } else {
+                String::new()
+            }
+        ));
+    }
+    if !ss.range_response.is_empty() {
+        d.p(format!(
+            "The whole curve{} is in tables/steady_range.csv and results.json (steady_state.range_response).",
+            if ss.physical.is_some() {
+                ", with pinion rpm, mesh Hz, DTE in µm, mesh force in N and K_v at each point,"
+            } else {
+                ""
+            }
         ));
     }
     if !ss.range_failures.is_empty() {
@@ -1338,27 +1704,55 @@ fn backlash_section(d: &mut Doc, cx: &Context) {
     match (&r.backlash.comparison, &r.backlash.skipped) {
         (Some(c), _) => {
             d.p(format!(
-                "The same drive with backlash b̄ = {} over Ω ∈ [{}, {}]: harmonic balance with H = {}, pseudo-arclength continuation ({}; outcome {}). {} fold(s), {} grazing point(s), {} period doubling(s).",
+                "The same drive with backlash b̄ = {}{} over Ω ∈ [{}, {}]{}: {}, pseudo-arclength continuation ({}; outcome {}). {} fold(s), {} grazing point(s), {} period doubling(s).",
                 g(c.backlash),
+                um_text(r, c.backlash),
                 g(c.window[0]),
                 g(c.window[1]),
-                c.harmonics,
+                r.conversion.as_ref().map_or_else(String::new, |cv| format!(
+                    " (pinion {}–{} rpm)",
+                    g(cv.rpm_from_omega(c.window[0])),
+                    g(cv.rpm_from_omega(c.window[1]))
+                )),
+                if r.steady_state.hb.as_ref().is_some_and(|h| h.method == strutt_hb::SolverMethod::PiecewiseExact) {
+                    "shooting on the exact piecewise flow".to_string()
+                } else {
+                    format!("harmonic balance with H = {}", c.harmonics)
+                },
                 if c.complete { "whole window traced" } else { "INCOMPLETE" },
                 c.outcome,
                 c.folds.len(),
                 c.grazing.len(),
                 c.period_doublings.len()
             ));
-            let mut rows: Vec<Vec<String>> = c
+            let sc = scales(r);
+            let mut events: Vec<&FrcMark> = c
                 .folds
                 .iter()
                 .chain(&c.grazing)
                 .chain(&c.period_doublings)
-                .map(|m| vec![m.what.clone(), g(m.omega), g(m.amplitude)])
                 .collect();
-            rows.sort_by(|a, b| a[1].cmp(&b[1]));
+            events.sort_by(|a, b| a.omega.total_cmp(&b.omega));
+            let rows: Vec<Vec<String>> = events
+                .iter()
+                .map(|m| {
+                    let mut row = vec![m.what.clone(), g(m.omega), g(m.amplitude)];
+                    if let Some(sc) = &sc {
+                        row.push(g(sc.rpm(m.omega)));
+                        row.push(g(sc.micrometres(m.amplitude)));
+                    }
+                    row
+                })
+                .collect();
             if !rows.is_empty() {
-                d.table(&["event", "Ω", "amplitude"], rows);
+                if sc.is_some() {
+                    d.table(
+                        &["event", "Ω", "amplitude", "pinion rpm", "DTE amplitude (µm)"],
+                        rows,
+                    );
+                } else {
+                    d.table(&["event", "Ω", "amplitude"], rows);
+                }
             }
             if let Some(b) = &c.bifurcation {
                 d.p(format!(
@@ -1464,5 +1858,23 @@ fn findings_section(d: &mut Doc, cx: &Context) {
     if !r.missing.is_empty() {
         d.h(2, "Not included");
         d.list(r.missing.clone());
+    }
+}
+
+/// The contact state as written in CSV and JSON (as `strutt frc`'s branch.csv).
+pub fn contact_name(c: strutt_hb::ContactState) -> &'static str {
+    match c {
+        strutt_hb::ContactState::NoImpact => "no_impact",
+        strutt_hb::ContactState::SingleSided => "single_sided",
+        strutt_hb::ContactState::DoubleSided => "double_sided",
+    }
+}
+
+/// The contact state in words.
+fn contact_text(c: strutt_hb::ContactState) -> &'static str {
+    match c {
+        strutt_hb::ContactState::NoImpact => "teeth in contact all period",
+        strutt_hb::ContactState::SingleSided => "the teeth separate during part of the period",
+        strutt_hb::ContactState::DoubleSided => "back-side contact during part of the period",
     }
 }
