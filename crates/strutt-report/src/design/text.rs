@@ -50,6 +50,16 @@ fn ms_text(r: &Results, tau: Option<f64>) -> String {
     }
 }
 
+/// ", i.e. X ms" for a non-dimensional time (inside a parenthesis), with gear data.
+fn ms_ie(r: &Results, tau: f64) -> String {
+    scales(r).map_or_else(String::new, |sc| format!(", i.e. {} ms", g(1e3 * tau / sc.omega_n)))
+}
+
+/// ", i.e. X µm" for a displacement (inside a parenthesis), with a length scale.
+fn um_ie(r: &Results, x: f64) -> String {
+    scales(r).map_or_else(String::new, |sc| format!(", i.e. {} µm", g(sc.micrometres(x))))
+}
+
 /// Whether the stiffness study's axis is κ of the cosine (else Δk_pp in %).
 fn kappa_cosine(r: &Results) -> bool {
     strutt_map::spec::kappa_is_cosine(&r.params.stiffness)
@@ -309,11 +319,11 @@ fn settling_finding(r: &Results) -> Option<Finding> {
         ev.push(format!(
             "The free vibration decays like e^(−ζτ) (time constant 1/ζ = {}{}); starting at rest its amplitude is the deviation from the periodic orbit, so the envelope reaches the band at τ ≈ ln(A₀/band)/ζ = {}{} — the settling time is set by ζ and by how far the start is from the steady orbit (here the static deflection F̄ = {}{}), not by ζ alone.",
             g(1.0 / p.zeta.max(f64::MIN_POSITIVE)),
-            ms_text(r, Some(1.0 / p.zeta.max(f64::MIN_POSITIVE))),
+            ms_ie(r, 1.0 / p.zeta.max(f64::MIN_POSITIVE)),
             g(e),
             ms_text(r, Some(e)),
             g(p.fbar),
-            um_text(r, p.fbar)
+            um_ie(r, p.fbar)
         ));
     }
     if let Some(lo) = st
@@ -514,7 +524,11 @@ fn kappa_amplitude_finding(r: &Results) -> Option<Finding> {
             g(b.steady_amplitude / a.steady_amplitude),
             amp(r, r.time_response.quasi_static_amplitude),
             g(r.drive.kappa1),
-            amp(r, r.time_response.steady_amplitude),
+            format!(
+                "{}{}",
+                g(r.time_response.steady_amplitude),
+                um_ie(r, r.time_response.steady_amplitude)
+            ),
             g(r.drive.forcing.first().map_or(0.0, |f| f.forcing))
         )];
         let mono_op = st
@@ -1673,23 +1687,29 @@ fn studies_section(d: &mut Doc, cx: &Context) {
         pct(t.settle_fraction),
         g(p.omega)
     ));
+    let against = if cosine {
+        "κ"
+    } else {
+        "the peak-to-peak variation Δk_pp"
+    };
+    let study_kappa_cap = format!(
+        "Stiffness-variation study at the operating point: settling time, steady amplitude and margin against {against}."
+    );
+    let wide_kappa_cap = format!(
+        "Steady-state amplitude against Ω for each {} (dashed: unstable orbits inside open tongues).",
+        if cosine { "κ" } else { "Δk_pp" }
+    );
     for (stem, cap) in [
         (
             "study_zeta",
             "Damping study at the operating point: settling time, steady amplitude and margin against ζ.",
         ),
-        (
-            "study_kappa",
-            "Stiffness-variation study at the operating point: settling time, steady amplitude and margin against κ.",
-        ),
+        ("study_kappa", study_kappa_cap.as_str()),
         (
             "frc_wide_zeta",
             "Steady-state amplitude against Ω for each ζ (harmonic balance, log scale): damping matters only near the resonances.",
         ),
-        (
-            "frc_wide_kappa",
-            "Steady-state amplitude against Ω for each κ (dashed: unstable orbits inside open tongues).",
-        ),
+        ("frc_wide_kappa", wide_kappa_cap.as_str()),
     ] {
         if cx.has(stem) {
             d.figure(stem, cap);
