@@ -561,7 +561,7 @@ fn steady_section(
     sim: &Simulation,
     time_response: &TimeResponse,
     missing: &mut Vec<String>,
-) -> (SteadyState, Option<strutt_hb::Frc>) {
+) -> (SteadyState, Option<(FrcOptions, strutt_hb::Frc)>) {
     let p = &case.params;
     let hb = hb_point(p);
     if hb.is_none() {
@@ -615,7 +615,7 @@ fn steady_section(
             if let Some(h) = case.file.frc.as_ref().and_then(|f| f.harmonics) {
                 fo.harmonics = strutt_hb::Harmonics::Fixed(h);
             }
-            frequency_response(p, &fo)
+            frequency_response(p, &fo).map(|f| (fo, f))
         })
         .and_then(|r| match r {
             Ok(f) => Some(f),
@@ -628,7 +628,7 @@ fn steady_section(
         });
     let range_response: Vec<RangePoint> = frc
         .as_ref()
-        .map(|f| {
+        .map(|(_, f)| {
             f.points
                 .iter()
                 .map(|q| RangePoint {
@@ -648,7 +648,7 @@ fn steady_section(
         })
         .unwrap_or_default();
     let range_max = match &frc {
-        Some(f) => range_maximum(p, f, scales.as_ref()),
+        Some((_, f)) => range_maximum(p, f, scales.as_ref()),
         None => range_curve
             .iter()
             .filter(|c| c.amplitude.is_finite())
@@ -671,7 +671,7 @@ fn steady_section(
         range_curve,
         range_max,
         range_response,
-        range_method: frc.as_ref().map(|f| match f.method {
+        range_method: frc.as_ref().map(|(_, f)| match f.method {
             strutt_hb::SolverMethod::PiecewiseExact => "exact piecewise flow".to_string(),
             strutt_hb::SolverMethod::HarmonicBalance => {
                 format!("harmonic balance, H = {}", f.harmonics)
@@ -1103,7 +1103,7 @@ fn time_section(p: &Params, sim: &Simulation) -> TimeResponse {
 fn backlash_section(
     case: &Case,
     opts: &ReportOptions,
-    reuse: Option<&strutt_hb::Frc>,
+    reuse: Option<&(FrcOptions, strutt_hb::Frc)>,
     missing: &mut Vec<String>,
 ) -> (
     Backlash,
@@ -1137,8 +1137,21 @@ fn backlash_section(
     let fo = FrcOptions::new(&pb, window[0], window[1]);
     // The operating range's curve (section 5) when it is this one: same parameters, window
     // and options.
-    let same = reuse.filter(|f| pb == *p && f.options == fo);
-    let frc = match same.map_or_else(|| frequency_response(&pb, &fo), |f| Ok(f.clone())) {
+    // The window ends may differ in the last bit (rpm → Ω conversions): equal within 1e-12
+    // relative is the same window.
+    let same = reuse.filter(|(ro, _)| {
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.abs();
+        let o = FrcOptions {
+            omega_min: fo.omega_min,
+            omega_max: fo.omega_max,
+            ..*ro
+        };
+        pb == *p
+            && o == fo
+            && close(ro.omega_min, fo.omega_min)
+            && close(ro.omega_max, fo.omega_max)
+    });
+    let frc = match same.map_or_else(|| frequency_response(&pb, &fo), |(_, f)| Ok(f.clone())) {
         Ok(f) => f,
         Err(e) => {
             missing.push(format!("backlash frequency-response curve: {e}"));
