@@ -20,7 +20,10 @@ fn case(name: &str) -> PathBuf {
 }
 
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("strutt-test-repunits-{}-{name}", std::process::id()));
+    let d = std::env::temp_dir().join(format!(
+        "strutt-test-repunits-{}-{name}",
+        std::process::id()
+    ));
     let _ = std::fs::remove_dir_all(&d);
     d
 }
@@ -179,7 +182,11 @@ fn steady_state_in_micrometres_and_newtons_matches_hand_conversion() {
     // Section 1 states the designer's inputs: torque, STE and backlash in µm.
     assert!(md.contains("| T1 | pinion torque | 180.0 | N m |"));
     assert!(md.contains("| E1 | STE amplitude, order 1 | 3.000 | µm |"));
-    assert!(md.contains("| j_n = 2b | total backlash, normal (along the line of action) | 60.00 | µm |"));
+    assert!(
+        md.contains(
+            "| j_n = 2b | total backlash, normal (along the line of action) | 60.00 | µm |"
+        )
+    );
     // Section 2: the verdict in words.
     assert!(md.contains("| verdict | stable |"));
 }
@@ -242,11 +249,23 @@ fn largest_amplitude_agrees_with_frc() {
     let o = strutt()
         .arg("frc")
         .arg(case("spur_19_87.toml"))
-        .args(["--rpm-min", "500", "--rpm-max", "3000", "--no-charts", "--out"])
+        .args([
+            "--rpm-min",
+            "500",
+            "--rpm-max",
+            "3000",
+            "--no-charts",
+            "--out",
+        ])
         .arg(&fd)
         .output()
         .unwrap();
-    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     let b = json(&fd.join("branch.json"));
     let pts = b["points"].as_array().unwrap();
     let (i, best) = pts
@@ -277,14 +296,22 @@ fn largest_amplitude_agrees_with_frc() {
                 .amplitude
         })
         .fold(f64::NEG_INFINITY, f64::max);
-    eprintln!("fine scan max {scan}: report − scan = {:e} relative", (a - scan) / a);
+    eprintln!(
+        "fine scan max {scan}: report − scan = {:e} relative",
+        (a - scan) / a
+    );
     assert!(scan <= a * (1.0 + 1e-10), "{scan} > {a}");
     assert!((a - scan) / a < 1e-6, "{a} vs {scan}");
     // Physical values at the maximum (µm, N, K_v) and the text states them.
     let h = hand();
     let ph = &m["physical"];
     assert!(rel(f(&ph["dte_amplitude_um"]), a * h.lc * 1e6) < 1e-12);
-    assert!(rel(f(&ph["dynamic_factor"]), f(&m["force"]["max"]) * h.km * h.lc / h.fm) < 1e-12);
+    assert!(
+        rel(
+            f(&ph["dynamic_factor"]),
+            f(&m["force"]["max"]) * h.km * h.lc / h.fm
+        ) < 1e-12
+    );
     let md = std::fs::read_to_string(d.join("report.md")).unwrap();
     let g = strutt_report::design::text::g;
     assert!(md.contains(&format!(
@@ -326,7 +353,10 @@ fn report_text_has_no_debug_output_or_long_numbers() {
         }
         assert!(md.contains("Traced tongues: every tongue n = 1–"), "{file}");
     }
-    assert_eq!(long_number("κ₁ = 0.151385326193533"), Some("151385326193533".into()));
+    assert_eq!(
+        long_number("κ₁ = 0.151385326193533"),
+        Some("151385326193533".into())
+    );
     assert_eq!(long_number("0.1514 and 14389 rpm"), None);
     // The spur pair's rectangular mesh speaks of Δk_pp in % in its κ-study findings.
     let md = std::fs::read_to_string(report("spur_19_87.toml").join("report.md")).unwrap();

@@ -310,8 +310,7 @@ pub fn build(case: &Case, progress: &dyn Fn(&str)) -> Result<Report, ReportError
         &kappa_params,
     )?;
     progress("conventional pair with backlash");
-    let (backlash, backlash_frc) =
-        backlash_section(case, &opts, range_frc.as_ref(), &mut missing);
+    let (backlash, backlash_frc) = backlash_section(case, &opts, range_frc.as_ref(), &mut missing);
     progress("cross-check");
     let crosscheck = crosscheck_section(case, &mut missing);
     let campbell = campbell_section(case, &range);
@@ -640,9 +639,9 @@ fn steady_section(
                     stable: q.stable,
                     contact: q.contact,
                     force: q.force,
-                    physical: scales
-                        .as_ref()
-                        .map(|sc| SteadyPhysical::of(sc, q.omega, q.mean, q.xmin, q.xmax, &q.force)),
+                    physical: scales.as_ref().map(|sc| {
+                        SteadyPhysical::of(sc, q.omega, q.mean, q.xmin, q.xmax, &q.force)
+                    }),
                 })
                 .collect()
         })
@@ -656,7 +655,13 @@ fn steady_section(
             .and_then(|c| {
                 let q = p.with_omega(c.omega);
                 let r = periodic_response(&q, &ResponseOptions::default()).ok()?;
-                Some(RangeMax::of(&r, scales.as_ref(), c.clone(), "the operating-range curve", false))
+                Some(RangeMax::of(
+                    &r,
+                    scales.as_ref(),
+                    c.clone(),
+                    "the operating-range curve",
+                    false,
+                ))
             }),
     };
     let steady = SteadyState {
@@ -748,13 +753,17 @@ fn range_maximum(
     }
     let (w0, w1, w2) = (f.points[i - 1].omega, best.omega, f.points[i + 1].omega);
     if (w1 - w0) * (w2 - w1) <= 0.0 {
-        return from_point("a continuation point next to a fold (the curve is not single-valued there)");
+        return from_point(
+            "a continuation point next to a fold (the curve is not single-valued there)",
+        );
     }
     let same = at(w1).filter(|r| {
         (r.amplitude - best.amplitude).abs() <= 1e-7 * best.amplitude.abs().max(1e-300)
     });
     if same.is_none() {
-        return from_point("a continuation point (the single-point solver reaches another orbit there)");
+        return from_point(
+            "a continuation point (the single-point solver reaches another orbit there)",
+        );
     }
     let (mut a, mut b) = (w0.min(w2), w0.max(w2));
     let g = 0.5 * (5f64.sqrt() - 1.0);

@@ -4,8 +4,8 @@
 use crate::margin::{MarginReport, OpenTongue, OperatingRange};
 use serde::Serialize;
 use strutt_floquet::{FloquetResult, Verdict};
-use strutt_map::TongueKind;
 use strutt_hb::ContactState;
+use strutt_map::TongueKind;
 use strutt_model::{Conversion, ForceStats, GearData, Params, PhysicalPoint, Scales};
 use strutt_sim::{HarmonicAmplitude, SpectrumLine, SteadyStats};
 

@@ -52,12 +52,16 @@ fn ms_text(r: &Results, tau: Option<f64>) -> String {
 
 /// ", i.e. X ms" for a non-dimensional time (inside a parenthesis), with gear data.
 fn ms_ie(r: &Results, tau: f64) -> String {
-    scales(r).map_or_else(String::new, |sc| format!(", i.e. {} ms", g(1e3 * tau / sc.omega_n)))
+    scales(r).map_or_else(String::new, |sc| {
+        format!(", i.e. {} ms", g(1e3 * tau / sc.omega_n))
+    })
 }
 
 /// ", i.e. X µm" for a displacement (inside a parenthesis), with a length scale.
 fn um_ie(r: &Results, x: f64) -> String {
-    scales(r).map_or_else(String::new, |sc| format!(", i.e. {} µm", g(sc.micrometres(x))))
+    scales(r).map_or_else(String::new, |sc| {
+        format!(", i.e. {} µm", g(sc.micrometres(x)))
+    })
 }
 
 /// Whether the stiffness study's axis is κ of the cosine (else Δk_pp in %).
@@ -159,12 +163,10 @@ pub fn summary(r: &Results) -> Vec<String> {
         v.push(format!(
             "Largest steady amplitude over the range {} (units of l_c{}) at Ω = {}{}{}.",
             g(m.amplitude),
-            m.physical
-                .as_ref()
-                .map_or(String::new(), |ph| format!(
-                    ", {} µm",
-                    g(ph.point.dte_amplitude_um)
-                )),
+            m.physical.as_ref().map_or(String::new(), |ph| format!(
+                ", {} µm",
+                g(ph.point.dte_amplitude_um)
+            )),
             g(m.omega),
             rpm_text(r, m.omega),
             m.physical
@@ -571,9 +573,11 @@ fn kappa_amplitude_finding(r: &Results) -> Option<Finding> {
                     String::new()
                 } else {
                     format!(
-                        "; exceptions between Ω = {} and {} (near resonances, where the stiffness modulation shifts the peak)",
+                        "; exceptions between Ω = {}{} and {}{} (near resonances, where the stiffness modulation shifts the peak)",
                         g(exceptions[0]),
-                        g(exceptions[exceptions.len() - 1])
+                        rpm_text(r, exceptions[0]),
+                        g(exceptions[exceptions.len() - 1]),
+                        rpm_text(r, exceptions[exceptions.len() - 1])
                     )
                 },
                 var(r, c[c.len() - 1].value),
@@ -1007,8 +1011,9 @@ fn drive_section(d: &mut Doc, cx: &Context) {
                     "STE amplitude, order {}{}",
                     e.order,
                     match (&sc, used) {
-                        (Some(sc), Some(u)) if (sc.micrometres(u) - 1e6 * e.amplitude).abs()
-                            > 1e-9 * (1e6 * e.amplitude).abs().max(1e-300) =>
+                        (Some(sc), Some(u))
+                            if (sc.micrometres(u) - 1e6 * e.amplitude).abs()
+                                > 1e-9 * (1e6 * e.amplitude).abs().max(1e-300) =>
                             format!(" (as used: η{} l_c = {} µm)", e.order, g(sc.micrometres(u))),
                         _ => String::new(),
                     }
@@ -1038,15 +1043,15 @@ fn drive_section(d: &mut Doc, cx: &Context) {
                 "µm".into(),
             ]);
         }
-        if let Some(sc) = &sc {
-            if p.backlash > 0.0 || gd.backlash.is_some() {
-                rows.push(vec![
-                    "b̄ l_c".into(),
-                    "backlash half-width as used on the line of action".into(),
-                    g(sc.micrometres(p.backlash)),
-                    "µm".into(),
-                ]);
-            }
+        if let Some(sc) = &sc
+            && (p.backlash > 0.0 || gd.backlash.is_some())
+        {
+            rows.push(vec![
+                "b̄ l_c".into(),
+                "backlash half-width as used on the line of action".into(),
+                g(sc.micrometres(p.backlash)),
+                "µm".into(),
+            ]);
         }
         if let (Some(hz), Some(rpm), Some(grpm)) =
             (r.drive.mesh_hz, r.drive.pinion_rpm, r.drive.gear_rpm)
@@ -1070,21 +1075,21 @@ fn drive_section(d: &mut Doc, cx: &Context) {
                 "rpm".into(),
             ]);
         }
-        if let (Some([a, b]), Some([ha, hb])) = (r.drive.range.rpm, r.drive.range_mesh_hz) {
-            if b > a {
-                rows.push(vec![
-                    "n1 range".into(),
-                    "operating pinion speeds".into(),
-                    format!("{}–{}", g(a), g(b)),
-                    "rpm".into(),
-                ]);
-                rows.push(vec![
-                    "f_e range".into(),
-                    "mesh frequencies of the operating range".into(),
-                    format!("{}–{}", g(ha), g(hb)),
-                    "Hz".into(),
-                ]);
-            }
+        if let (Some([a, b]), Some([ha, hb])) = (r.drive.range.rpm, r.drive.range_mesh_hz)
+            && b > a
+        {
+            rows.push(vec![
+                "n1 range".into(),
+                "operating pinion speeds".into(),
+                format!("{}–{}", g(a), g(b)),
+                "rpm".into(),
+            ]);
+            rows.push(vec![
+                "f_e range".into(),
+                "mesh frequencies of the operating range".into(),
+                format!("{}–{}", g(ha), g(hb)),
+                "Hz".into(),
+            ]);
         }
         d.table(&["symbol", "quantity (physical)", "value", "unit"], rows);
         d.p("Conversion: r = m Z cos α / 2, m_e = I1 I2 / (I1 r2² + I2 r1²), ω_n = sqrt(k_m / m_e), mesh frequency ω_e = Z1 Ω1, Ω = ω_e / ω_n, pinion rpm = Ω ω_n 60 / (2π Z1).");
@@ -1236,28 +1241,24 @@ fn maps_section(d: &mut Doc, cx: &Context) {
             ));
         }
         let listed = |c: &&CriticalPoint| at_zero.len() <= 3 || !at_zero.contains(c);
-        crit.extend(m
-            .critical
-            .iter()
-            .filter(listed)
-            .map(|c| {
-                format!(
-                    "n = {}: {} {} at Ω = {}{}",
-                    c.order,
-                    if m.plane == "omega_kappa" {
-                        format!("{ksym}*")
-                    } else {
-                        "ζ*".to_string()
-                    },
-                    if m.plane == "omega_kappa" {
-                        kv(c.value)
-                    } else {
-                        g(c.value)
-                    },
-                    g(c.omega),
-                    hz(c.omega)
-                )
-            }));
+        crit.extend(m.critical.iter().filter(listed).map(|c| {
+            format!(
+                "n = {}: {} {} at Ω = {}{}",
+                c.order,
+                if m.plane == "omega_kappa" {
+                    format!("{ksym}*")
+                } else {
+                    "ζ*".to_string()
+                },
+                if m.plane == "omega_kappa" {
+                    kv(c.value)
+                } else {
+                    g(c.value)
+                },
+                g(c.omega),
+                hz(c.omega)
+            )
+        }));
         let speed_range = r.conversion.as_ref().map_or_else(String::new, |c| {
             format!(
                 " = {}–{} rpm",
@@ -1395,13 +1396,36 @@ fn time_response_section(d: &mut Doc, cx: &Context) {
         }
     }
     if !t.spectrum_peaks.is_empty() {
-        d.table(
-            &["spectral line ω/ω_n", "ω / Ω", "amplitude"],
-            t.spectrum_peaks
-                .iter()
-                .map(|l| vec![g(l.frequency), g(l.frequency / p.omega), g(l.amplitude)])
-                .collect(),
-        );
+        match scales(r) {
+            Some(sc) => d.table(
+                &[
+                    "spectral line ω/ω_n",
+                    "ω / Ω",
+                    "amplitude",
+                    "frequency (Hz)",
+                    "amplitude (µm)",
+                ],
+                t.spectrum_peaks
+                    .iter()
+                    .map(|l| {
+                        vec![
+                            g(l.frequency),
+                            g(l.frequency / p.omega),
+                            g(l.amplitude),
+                            g(l.frequency * sc.omega_n / (2.0 * std::f64::consts::PI)),
+                            g(sc.micrometres(l.amplitude)),
+                        ]
+                    })
+                    .collect(),
+            ),
+            None => d.table(
+                &["spectral line ω/ω_n", "ω / Ω", "amplitude"],
+                t.spectrum_peaks
+                    .iter()
+                    .map(|l| vec![g(l.frequency), g(l.frequency / p.omega), g(l.amplitude)])
+                    .collect(),
+            ),
+        }
     }
 }
 
@@ -1481,10 +1505,7 @@ fn steady_state_section(d: &mut Doc, cx: &Context) {
     }
     if let Some(ph) = &ss.physical {
         let col = |f: &dyn Fn(&SteadyPhysical) -> String| {
-            vec![
-                f(&ph.rk4),
-                ph.hb.as_ref().map_or_else(|| "–".into(), |h| f(h)),
-            ]
+            vec![f(&ph.rk4), ph.hb.as_ref().map_or_else(|| "–".into(), f)]
         };
         let row = |name: &str, unit: &str, f: &dyn Fn(&SteadyPhysical) -> String| {
             let mut v = vec![name.to_string()];
@@ -1512,10 +1533,7 @@ fn steady_state_section(d: &mut Doc, cx: &Context) {
                 g(100.0 * q.point.separation_fraction)
             }),
         ];
-        d.table(
-            &["quantity", "RK4 (last period)", orbit_head, "unit"],
-            rows,
-        );
+        d.table(&["quantity", "RK4 (last period)", orbit_head, "unit"], rows);
         let shown = ph.hb.as_ref().unwrap_or(&ph.rk4);
         d.p(format!(
             "The dynamic transmission error DTE = x l_c is the whole mesh deflection along the line of action, not only its vibration: it includes the static deflection F_m / k_m = {} µm{}, so it oscillates about its mean {} µm (min {}, max {} µm) with an amplitude of {} µm ({} µm peak-to-peak). Mesh force F = k_m l_c [k(θ) f(x) + 2ζ x'] while the teeth touch, 0 while they are separated; F_m = F̄ k_m l_c = {} N is the mean (static) mesh force and K_v = F_max / F_m the dynamic factor. Contact at the operating point: {}.",
@@ -1767,7 +1785,13 @@ fn backlash_section(d: &mut Doc, cx: &Context) {
             if !rows.is_empty() {
                 if sc.is_some() {
                     d.table(
-                        &["event", "Ω", "amplitude", "pinion rpm", "DTE amplitude (µm)"],
+                        &[
+                            "event",
+                            "Ω",
+                            "amplitude",
+                            "pinion rpm",
+                            "DTE amplitude (µm)",
+                        ],
                         rows,
                     );
                 } else {
