@@ -1357,3 +1357,69 @@ fn crosscheck_section(case: &Case, missing: &mut Vec<String>) -> CrossCheck {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The forced linear oscillator x'' + 2ζx' + x = F̄ + η Ω² sin Ωτ (constant stiffness, no
+    /// backlash) has the closed-form amplitude A(Ω) = η Ω² / sqrt((1 − Ω²)² + (2ζΩ)²), largest
+    /// at Ω* = 1 / sqrt(1 − 2ζ²) with A* = η / (2ζ sqrt(1 − ζ²)). The continuation's own
+    /// points miss the peak by their spacing (measured 2.2e-4 relative, 68 points); the
+    /// refined maximum must meet the closed form to 1e-12 relative in A (measured 3.9e-15:
+    /// harmonic balance is exact for one harmonic) and to 1e-6 in Ω (measured 1.1e-9; the
+    /// peak is flat, an error δ in A allows ~sqrt(δ) in Ω; 40 golden-section steps shrink the
+    /// bracket to 4e-9 of its width).
+    #[test]
+    fn range_maximum_meets_the_closed_form_resonance_peak() {
+        let (zeta, eta) = (0.05, 0.01);
+        let p = Params {
+            zeta,
+            stiffness: MeshStiffness::Cosine {
+                kappa: 0.0,
+                phase: 0.0,
+            },
+            omega: 1.0,
+            fbar: 1.0,
+            ste: vec![strutt_model::Harmonic {
+                order: 1,
+                amplitude: eta,
+                phase: 0.0,
+            }],
+            backlash: 0.0,
+        };
+        let f = frequency_response(&p, &FrcOptions::new(&p, 0.8, 1.2)).unwrap();
+        let m = range_maximum(&p, &f, None).unwrap();
+        let w_star = 1.0 / (1.0 - 2.0 * zeta * zeta).sqrt();
+        let a_star = eta / (2.0 * zeta * (1.0 - zeta * zeta).sqrt());
+        let e_ref = (m.amplitude - a_star).abs() / a_star;
+        let e_curve = (m.curve_max.amplitude - a_star).abs() / a_star;
+        eprintln!(
+            "refined: A = {} (rel. error {e_ref:e}), Ω = {} (Ω* = {w_star}); curve's best point: rel. error {e_curve:e}; {} points",
+            m.amplitude,
+            m.omega,
+            f.points.len()
+        );
+        assert!(m.refined, "{}", m.how);
+        assert!(e_ref < 1e-12, "{e_ref}");
+        assert!(e_curve > 1e-6, "the test needs a curve that misses the peak: {e_curve}");
+        assert!((m.omega - w_star).abs() < 1e-6, "{} vs {w_star}", m.omega);
+        assert!(m.amplitude >= m.curve_max.amplitude);
+        assert!(m.physical.is_none());
+    }
+
+    /// The verdict in words, never Rust debug text.
+    #[test]
+    fn verdict_words() {
+        use strutt_floquet::{Instability as I, Verdict as V};
+        assert_eq!(text::floquet_verdict_text(V::Stable, None), "stable");
+        assert_eq!(
+            text::floquet_verdict_text(V::Unstable, Some(I::Flip)),
+            "unstable (flip, μ = −1)"
+        );
+        assert_eq!(
+            text::floquet_verdict_text(V::Unstable, Some(I::Divergence)),
+            "unstable (divergence, μ = +1)"
+        );
+    }
+}
