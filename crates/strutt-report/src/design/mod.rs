@@ -659,7 +659,11 @@ fn steady_section(
                     &r,
                     scales.as_ref(),
                     c.clone(),
-                    "the operating-range curve",
+                    if range_omegas.len() == 1 {
+                        "the operating point (the range is a single speed)"
+                    } else {
+                        "the largest point of the fixed-speed curve (the continuation failed)"
+                    },
                     false,
                 ))
             }),
@@ -1402,7 +1406,10 @@ mod tests {
         );
         assert!(m.refined, "{}", m.how);
         assert!(e_ref < 1e-12, "{e_ref}");
-        assert!(e_curve > 1e-6, "the test needs a curve that misses the peak: {e_curve}");
+        assert!(
+            e_curve > 1e-6,
+            "the test needs a curve that misses the peak: {e_curve}"
+        );
         assert!((m.omega - w_star).abs() < 1e-6, "{} vs {w_star}", m.omega);
         assert!(m.amplitude >= m.curve_max.amplitude);
         assert!(m.physical.is_none());

@@ -1191,7 +1191,7 @@ fn maps_section(d: &mut Doc, cx: &Context) {
     };
     if !cosine {
         d.p(format!(
-            "For this stiffness shape the κ axis of the maps is the peak-to-peak variation Δk_pp = (k_max − k_min)/k_m of the whole shape scaled about the mean, k = 1 + s (k̃ − 1) (the case: {}), drawn in %; every tongue is traced from its undamped origin Ω = 2/n, κ = 0, however far it leans from 2/n.",
+            "For this stiffness shape the κ axis of the maps is the peak-to-peak variation Δk_pp = (k_max − k_min)/k_m of the whole shape scaled about the mean, k = 1 + s (k̃ − 1) (the case: {}), drawn in %; every tongue is traced from its undamped origin Ω = 2/n, Δk_pp = 0, however far it leans from 2/n.",
             pct(r.maps.maps.iter().find(|m| m.plane == "omega_zeta").map_or(0.0, |m| m.fixed))
         ));
     }
@@ -1293,10 +1293,25 @@ fn maps_section(d: &mut Doc, cx: &Context) {
         d.figure("map_omega_kappa", format!("Floquet exponent λ = ln ρ / T over ({}, {ksym}) at the case damping, with the traced tongue boundaries (solid: μ = −1, dashed: μ = +1), the operating point (diamond) and the operating speed range (band).", if r.conversion.is_some() { "pinion speed, Ω along the top" } else { "Ω" }));
     }
     if cx.has("ince_strutt") {
-        d.figure("ince_strutt", "Ince–Strutt chart: the undamped map (tongues touch κ = 0 at Ω = 2/n) beside the damped one (the tongues lift off; the primary opens at κ ≈ 4ζ).");
+        d.figure(
+            "ince_strutt",
+            if cosine {
+                "Ince–Strutt chart: the undamped map (tongues touch κ = 0 at Ω = 2/n) beside the damped one (the tongues lift off; the primary opens at κ ≈ 4ζ).".to_string()
+            } else {
+                format!(
+                    "Ince–Strutt chart: the undamped map (tongues touch Δk_pp = 0 at Ω = 2/n) beside the damped one (the tongues lift off; the primary opens at Δk_pp* = {}).",
+                    r.maps
+                        .maps
+                        .iter()
+                        .find(|m| m.figure == "map_omega_kappa")
+                        .and_then(|m| m.critical.iter().find(|c| c.order == 1))
+                        .map_or_else(|| "above the map".into(), |c| pct(c.value))
+                )
+            },
+        );
     }
     if cx.has("map_omega_zeta") {
-        d.figure("map_omega_zeta", "Floquet exponent over (Ω, ζ) at the case κ: each tongue closes above its critical damping ζ*.");
+        d.figure("map_omega_zeta", format!("Floquet exponent over (Ω, ζ) at the case {ksym}: each tongue closes above its critical damping ζ*."));
     }
     if let Some(m) = &r.margin {
         let mut rows: Vec<Vec<String>> = m
@@ -1555,7 +1570,14 @@ fn steady_state_section(d: &mut Doc, cx: &Context) {
             ss.hb.as_ref().map_or("not computed", |h| contact_text(h.contact))
         ));
     }
-    if let Some(m) = &ss.range_max {
+    if let Some(m) = ss.range_max.as_ref().filter(|_| ss.range_curve.len() == 1) {
+        d.p(format!(
+            "Over the operating range the largest amplitude is {} at Ω = {}{} (the range is the operating point).",
+            amp(r, m.amplitude),
+            g(m.omega),
+            rpm_text(r, m.omega)
+        ));
+    } else if let Some(m) = &ss.range_max {
         d.p(format!(
             "Over the operating range the largest amplitude is {} at Ω = {}{}{}: {}{}.",
             amp(r, m.amplitude),
@@ -1628,7 +1650,17 @@ fn steady_state_section(d: &mut Doc, cx: &Context) {
         );
     }
     if cx.has("frc_range") {
-        d.figure("frc_range", "Steady-state amplitude over the operating speed range (harmonic balance; dashed: unstable orbit).");
+        d.figure(
+            "frc_range",
+            format!(
+                "Steady-state amplitude over the operating speed range ({}; dashed: unstable orbit).",
+                if exact {
+                    "exact piecewise flow"
+                } else {
+                    "harmonic balance"
+                }
+            ),
+        );
     }
 }
 
