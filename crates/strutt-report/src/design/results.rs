@@ -305,6 +305,7 @@ pub struct SteadyPhysicalSection {
     /// RK4, last simulated period.
     pub rk4: SteadyPhysical,
     /// The periodic orbit of `hb`.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub hb: Option<SteadyPhysical>,
 }
 
@@ -442,6 +443,7 @@ pub struct SteadyState {
     /// |HB − RK4| / RK4 of the peak-to-peak.
     pub hb_vs_rk4_peak_to_peak: Option<f64>,
     /// Mesh-force statistics of the RK4 run's last period, F / (k_m l_c).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub rk4_force: Option<ForceStats>,
     /// The operating point in physical units (gear data and a length scale).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -456,6 +458,7 @@ pub struct SteadyState {
     /// (also written as tables/steady_range.csv).
     pub range_response: Vec<RangePoint>,
     /// Its solver ("exact piecewise flow" or "harmonic balance, H = …").
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub range_method: Option<String>,
 }
 
