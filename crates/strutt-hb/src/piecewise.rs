@@ -297,6 +297,16 @@ impl PiecewiseMesh {
         f
     }
 
+    /// The third derivative of x on a segment (the time derivative of [`Self::accel`],
+    /// given x'' = `a`).
+    fn jerk(&self, s: Seg, omega: f64, tau: f64, y: &[f64; 2], a: f64) -> f64 {
+        let mut j = -s.k * y[1] - 2.0 * self.zeta * a;
+        for &(n, amp, psi) in &self.ste {
+            j += amp * n * omega * omega * omega * (n * omega * tau + psi).cos();
+        }
+        j
+    }
+
     fn region_of(&self, y: &[f64; 2]) -> Contact {
         if self.b == 0.0 {
             return Contact::Drive;
@@ -632,6 +642,12 @@ impl PiecewiseMesh {
         let mut ca = vec![0.0; nh + 1];
         let mut cb = vec![0.0; nh + 1];
         let (mut xmin, mut xmax) = (f64::INFINITY, f64::NEG_INFINITY);
+        // Mesh force F = k f(x) + 2ζ x' (0 while separated), exact: on a segment k f(x) =
+        // K x − (C − F̄) with K, C constant, so F is smooth there and its extrema are the
+        // segment ends (each side of a stiffness or contact switch) or zeros of
+        // F' = K x' + 2ζ x''.
+        let (mut fmin, mut fmax) = (f64::INFINITY, f64::NEG_INFINITY);
+        let mut n_force = 0usize;
         let mut sep = 0.0;
         let mut back = 0.0;
         let mut pieces: Vec<Piece> = Vec::new();
@@ -662,6 +678,26 @@ impl PiecewiseMesh {
             xmin = xmin.min(s.y0[0]);
             xmax = xmax.max(s.y0[0]);
             let seg = Seg { k: s.k_eff, c: s.c };
+            let separated = s.region == Contact::Separated;
+            let force = |y: &[f64; 2]| {
+                if separated {
+                    0.0
+                } else {
+                    seg.k * y[0] - (seg.c - self.fbar) + 2.0 * self.zeta * y[1]
+                }
+            };
+            let dforce = |t: f64, y: &[f64; 2]| {
+                let a = self.accel(seg, omega, t, y);
+                (
+                    seg.k * y[1] + 2.0 * self.zeta * a,
+                    seg.k * a + 2.0 * self.zeta * self.jerk(seg, omega, t, y, a),
+                )
+            };
+            let f0 = force(&s.y0);
+            fmin = fmin.min(f0);
+            fmax = fmax.max(f0);
+            n_force += 1;
+            let mut gprev = dforce(s.t0, &s.y0).0;
             for j in 0..sub {
                 let a = s.t0 + j as f64 * hl;
                 let bnd = if j + 1 == sub { s.t1 } else { a + hl };
@@ -681,6 +717,30 @@ impl PiecewiseMesh {
                     let ym = self.state_on(s, omega, tm);
                     xmin = xmin.min(ym[0]);
                     xmax = xmax.max(ym[0]);
+                }
+                if !separated {
+                    let fb = force(&yb);
+                    fmin = fmin.min(fb);
+                    fmax = fmax.max(fb);
+                    n_force += 1;
+                    let gb = dforce(bnd, &yb).0;
+                    if gprev * gb < 0.0 {
+                        let sg = if gprev < 0.0 { 1.0 } else { -1.0 };
+                        let tm = self.newton_root(
+                            |t| {
+                                let y = self.state_on(s, omega, t);
+                                let (g, dg) = dforce(t, &y);
+                                (sg * g, sg * dg)
+                            },
+                            a,
+                            bnd,
+                        );
+                        let fm = force(&self.state_on(s, omega, tm));
+                        fmin = fmin.min(fm);
+                        fmax = fmax.max(fm);
+                        n_force += 1;
+                    }
+                    gprev = gb;
                 }
                 // Quadrature on [a, bnd].
                 let half = 0.5 * (bnd - a);
@@ -750,15 +810,16 @@ impl PiecewiseMesh {
         } else {
             ContactState::NoImpact
         };
-        // Mesh-force statistics on exact samples of the orbit (the same sample count as an HB
-        // orbit of nh harmonics; the endpoint τ = T repeats τ = 0 and is left out).
-        let n_force = crate::response::force_samples(nh);
-        let pts = self.samples(omega, y0, n_force)?;
-        let force = strutt_model::ForceStats::from_samples(
-            &params.with_omega(omega),
-            pts[..n_force].iter().map(|s| (omega * s[0], s[1], s[2])),
-        )
-        .expect("n_force ≥ 512 samples");
+        // Mesh-force statistics of the exact orbit: extrema located above, the mean from the
+        // quadrature of k f(x) (the damping force 2ζ x' averages to 0 over a period), the
+        // separated fraction from the contact pieces; `samples` counts the evaluations.
+        let force = strutt_model::ForceStats {
+            min: fmin,
+            mean: mean_force,
+            max: fmax,
+            separation_fraction: sep / period,
+            samples: n_force,
+        };
         Ok(PeriodicResponse {
             force,
             omega,

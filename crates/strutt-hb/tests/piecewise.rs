@@ -455,3 +455,46 @@ fn gear_mesh_rk4_locates_stiffness_jumps() {
     assert!(e2 < 1e-9, "{e1} {e2}");
     assert!(e1 / e2 >= 10.0 || e2 < 1e-13, "{e1} {e2}");
 }
+
+/// Mesh-force extrema of the exact orbit are located exactly (segment ends on each side of
+/// every stiffness and contact switch, and the zeros of F' inside a segment), so they bound
+/// and meet a dense sampling of the same exact orbit: with 2·10⁵ samples a period, F near a
+/// smooth extremum is below it by O(h²) ≈ F''/2 (T/2·10⁵)² < 1e-9 (F'' is O(1) at these
+/// frequencies in units of F̄), and near a jump (the maximum right after a stiffness rise)
+/// by F' h ≲ 1e-4. Hence: no sample above the located max (to rounding, 1e-12) and the located
+/// max within 1e-4 of the densest sample; the mean is the mean-force identity ⟨F⟩ = F̄
+/// (the damping term averages to 0) to 1e-10. The old estimate, 512 equally spaced samples,
+/// read F_max of the spur pair at 1500 rpm low by up to F' T/512.
+#[test]
+fn force_extrema_are_exact_on_the_piecewise_orbit() {
+    for p in [
+        spur_at_rpm(1500.0),
+        spur_at_rpm(1801.0),
+        impacting(0.9),
+        impacting(1.2),
+    ] {
+        let (r, _) =
+            periodic_response_exact(&p, &NewtonOptions::default(), &FloquetOptions::default())
+                .unwrap();
+        let y0 = r.initial_state.unwrap();
+        let mesh = PiecewiseMesh::new(&p).unwrap();
+        let n = 200_000;
+        let pts = mesh.samples(p.omega, y0, n).unwrap();
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for s in &pts[..n] {
+            let f = strutt_model::view::mesh_force(&p, p.omega * s[0], s[1], s[2]);
+            lo = lo.min(f);
+            hi = hi.max(f);
+        }
+        eprintln!(
+            "Ω = {:.6}: located F ∈ [{:.12}, {:.12}], dense [{:.12}, {:.12}]",
+            p.omega, r.force.min, r.force.max, lo, hi
+        );
+        assert!(hi <= r.force.max + 1e-12 && lo >= r.force.min - 1e-12);
+        assert!(r.force.max - hi < 1e-4 && lo - r.force.min < 1e-4);
+        if r.separated_fraction == 0.0 {
+            assert!((r.force.mean - p.fbar).abs() < 1e-10 * p.fbar.abs().max(1.0));
+        }
+        assert_eq!(r.force.separation_fraction, r.separated_fraction);
+    }
+}
