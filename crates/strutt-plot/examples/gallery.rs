@@ -99,12 +99,14 @@ fn stability_map(zeta: f64, title: &str) -> Chart {
                 style: LineStyle::Dashed,
                 color: None,
                 label: Some("first-order boundary Ω = √(4 ∓ 2κ)".into()),
+                ..Default::default()
             },
             Polyline {
                 points: right,
                 style: LineStyle::Dashed,
                 color: None,
                 label: None,
+                ..Default::default()
             },
         ],
         labels: vec![
@@ -112,16 +114,19 @@ fn stability_map(zeta: f64, title: &str) -> Chart {
                 x: 2.0,
                 y: 0.82,
                 text: "1st tongue (Ω ≈ 2)".into(),
+                ..Default::default()
             },
             TextLabel {
                 x: 1.0,
                 y: 0.82,
                 text: "2nd (Ω ≈ 1)".into(),
+                ..Default::default()
             },
             TextLabel {
                 x: 0.67,
                 y: 0.6,
                 text: "3rd".into(),
+                ..Default::default()
             },
         ],
         markers: vec![Marker {
@@ -138,6 +143,7 @@ fn stability_map(zeta: f64, title: &str) -> Chart {
         }],
         legend: LegendPosition::Auto,
         x2: None,
+        ..Default::default()
     })
 }
 
@@ -267,6 +273,7 @@ fn frequency_response() -> Chart {
         }],
         legend: LegendPosition::Auto,
         x2: None,
+        ..Default::default()
     })
 }
 

@@ -22,6 +22,12 @@ const LINE_WIDTH: u32 = 3;
 const DASH: (f64, f64) = (13.0, 8.0);
 /// Dot pattern (on, off) in pixels.
 const DOT: (f64, f64) = (3.0, 6.0);
+/// Legend box padding, sample width and sample–text gap in pixels.
+const LEGEND_PAD: f64 = 10.0;
+const LEGEND_SAMPLE_W: f64 = 46.0;
+const LEGEND_GAP: f64 = 10.0;
+/// Gap between the plot area and a legend outside it ([`LegendPosition::Right`]).
+pub(crate) const LEGEND_OUTSIDE_GAP: f64 = 16.0;
 /// Marker radius in pixels.
 const MARKER_R: f64 = 7.0;
 /// Downward shift (fraction of the font size) of top-anchored text in bitmaps.
@@ -45,6 +51,8 @@ pub(crate) enum Sample {
     Line(LineStyle, RGBColor),
     /// A filled square (scatter groups).
     Square(RGBColor),
+    /// No sample: a note in the legend's text column.
+    Note,
 }
 
 fn ip((x, y): (f64, f64)) -> (i32, i32) {
@@ -156,16 +164,29 @@ impl<DB: DrawingBackend> Canvas<'_, DB> {
         ls: LineStyle,
         c: &RGBColor,
     ) -> Result<(), PlotError> {
+        self.styled_run_w(run, ls, c, LINE_WIDTH)
+    }
+
+    /// [`Canvas::styled_run`] with stroke width `w` (dashes and dots keep their pattern).
+    pub fn styled_run_w(
+        &self,
+        run: &[(f64, f64)],
+        ls: LineStyle,
+        c: &RGBColor,
+        w: u32,
+    ) -> Result<(), PlotError> {
         match ls {
-            LineStyle::Solid => self.path(run, c, LINE_WIDTH),
+            LineStyle::Solid => self.path(run, c, w),
             // The bitmap brush lengthens every piece by its width − 1, so shorten the "on"
             // part to keep the same look as the SVG's butt-capped strokes.
-            LineStyle::Dashed if self.bitmap => {
-                dash_each(self, run, (DASH.0 - 2.0, DASH.1 + 2.0), c)
+            LineStyle::Dashed if self.bitmap && w > 1 => {
+                dash_each(self, run, (DASH.0 - 2.0, DASH.1 + 2.0), c, w)
             }
-            LineStyle::Dotted if self.bitmap => dash_each(self, run, (0.5, DOT.0 + DOT.1 - 0.5), c),
-            LineStyle::Dashed => dash_each(self, run, DASH, c),
-            LineStyle::Dotted => dash_each(self, run, DOT, c),
+            LineStyle::Dotted if self.bitmap && w > 1 => {
+                dash_each(self, run, (0.5, DOT.0 + DOT.1 - 0.5), c, w)
+            }
+            LineStyle::Dashed => dash_each(self, run, DASH, c, w),
+            LineStyle::Dotted => dash_each(self, run, DOT, c, w),
             LineStyle::Points(r) => {
                 for &p in run {
                     self.dot(p, r, c)?;
@@ -183,6 +204,18 @@ impl<DB: DrawingBackend> Canvas<'_, DB> {
         ls: LineStyle,
         c: &RGBColor,
     ) -> Result<(), PlotError> {
+        self.data_line_w(frame, pts, ls, c, LINE_WIDTH)
+    }
+
+    /// [`Canvas::data_line`] with stroke width `w`.
+    pub fn data_line_w(
+        &self,
+        frame: &Frame,
+        pts: &[(f64, f64)],
+        ls: LineStyle,
+        c: &RGBColor,
+        w: u32,
+    ) -> Result<(), PlotError> {
         if let LineStyle::Points(r) = ls {
             for p in pts.iter().filter_map(|&p| frame.px(p)) {
                 if frame.rect.contains(p) {
@@ -192,7 +225,7 @@ impl<DB: DrawingBackend> Canvas<'_, DB> {
             return Ok(());
         }
         for run in geom::clipped_runs(frame, pts) {
-            self.styled_run(&run, ls, c)?;
+            self.styled_run_w(&run, ls, c, w)?;
         }
         Ok(())
     }
@@ -265,10 +298,28 @@ impl<DB: DrawingBackend> Canvas<'_, DB> {
         ]
     }
 
-    /// Places and draws the legend inside the plot area; returns its box.
+    /// Width and height of the legend box of `entries`.
+    pub fn legend_size(&self, entries: &[(String, Sample)]) -> Result<(f64, f64), PlotError> {
+        let st = style::text(style::LEGEND_SIZE);
+        let mut tw = 0.0f64;
+        let mut th = 0.0f64;
+        for (name, _) in entries {
+            let (w, h) = self.text_size(name, &st)?;
+            tw = tw.max(w);
+            th = th.max(h);
+        }
+        let row = th + 10.0;
+        Ok((
+            LEGEND_PAD + LEGEND_SAMPLE_W + LEGEND_GAP + tw + LEGEND_PAD,
+            LEGEND_PAD + row * entries.len() as f64 + LEGEND_PAD - 10.0,
+        ))
+    }
+
+    /// Places and draws the legend; returns its box.
     ///
-    /// `Auto` picks the corner covering the fewest of `occupancy` pixels (data drawn) and
-    /// overlapping none of `taken` (labels already placed).
+    /// `Auto` picks the inside corner covering the fewest of `occupancy` pixels (data drawn)
+    /// and overlapping none of `taken` (labels already placed); `Right` puts it outside the
+    /// plot area, to its right (the caller reserved [`LEGEND_OUTSIDE_GAP`] + its width).
     pub fn legend(
         &self,
         frame: &Frame,
@@ -281,25 +332,22 @@ impl<DB: DrawingBackend> Canvas<'_, DB> {
             return Ok(());
         }
         let st = style::text(style::LEGEND_SIZE);
-        let pad = 10.0;
-        let sample_w = 46.0;
-        let gap = 10.0;
-        let mut tw = 0.0f64;
+        let pad = LEGEND_PAD;
+        let sample_w = LEGEND_SAMPLE_W;
+        let gap = LEGEND_GAP;
         let mut th = 0.0f64;
         for (name, _) in entries {
-            let (w, h) = self.text_size(name, &st)?;
-            tw = tw.max(w);
-            th = th.max(h);
+            th = th.max(self.text_size(name, &st)?.1);
         }
         let row = th + 10.0;
-        let bw = pad + sample_w + gap + tw + pad;
-        let bh = pad + row * entries.len() as f64 + pad - 10.0;
+        let (bw, bh) = self.legend_size(entries)?;
         let inset = 12.0;
         let r = frame.rect;
         let corner = |p: LegendPosition| match p {
             LegendPosition::UpperLeft => Rect::at(r.x0 + inset, r.y0 + inset, bw, bh),
             LegendPosition::LowerLeft => Rect::at(r.x0 + inset, r.y1 - inset - bh, bw, bh),
             LegendPosition::LowerRight => Rect::at(r.x1 - inset - bw, r.y1 - inset - bh, bw, bh),
+            LegendPosition::Right => Rect::at(r.x1 + LEGEND_OUTSIDE_GAP, r.y0, bw, bh),
             _ => Rect::at(r.x1 - inset - bw, r.y0 + inset, bw, bh),
         };
         let b = if pos == LegendPosition::Auto {
@@ -329,6 +377,7 @@ impl<DB: DrawingBackend> Canvas<'_, DB> {
         } else {
             corner(pos)
         };
+        crate::layout::with_current(|l| l.legend = Some(b.into()));
         taken.push(b);
         self.fill(&b, &WHITE.mix(0.92))?;
         self.outline(&b, &RGBColor(0x88, 0x88, 0x88), 1)?;
@@ -348,6 +397,7 @@ impl<DB: DrawingBackend> Canvas<'_, DB> {
                         &c,
                     )?;
                 }
+                Sample::Note => {}
             }
             self.text_at(name, (sx + sample_w + gap, cy - th / 2.0), &st)?;
         }
@@ -386,9 +436,10 @@ fn dash_each<DB: DrawingBackend>(
     run: &[(f64, f64)],
     (on, off): (f64, f64),
     c: &RGBColor,
+    w: u32,
 ) -> Result<(), PlotError> {
     for d in geom::dash(run, on, off) {
-        cv.path(&d, c, LINE_WIDTH)?;
+        cv.path(&d, c, w)?;
     }
     Ok(())
 }
@@ -524,10 +575,19 @@ where
     }
 
     let mut b = ChartBuilder::on(cv.area);
-    if !spec.title.is_empty() {
+    // With room reserved on the right (colour bar, outside legend) the title is centred on
+    // the whole chart by hand (plotters would centre it on the narrowed area and clip it).
+    let own_title = spec.right_reserve > 0.0 && !spec.title.is_empty();
+    let mut top = 14.0;
+    if own_title {
+        let (tw, th) = cv.text_size(spec.title, &title_style)?;
+        let tx = ((w - tw) / 2.0).max(4.0);
+        cv.text_at(spec.title, (tx, 10.0), &title_style)?;
+        top += th + 8.0;
+    } else if !spec.title.is_empty() {
         b.caption(spec.title, title_style);
     }
-    b.margin_top(14)
+    b.margin_top(top as u32)
         .margin_left(14)
         .margin_bottom(10)
         .margin_right((spec.right_reserve + (last_xw / 2.0 + 10.0).max(26.0)) as u32)

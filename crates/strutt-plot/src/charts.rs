@@ -8,9 +8,10 @@ use plotters::style::text_anchor::{HPos, VPos};
 use crate::PlotError;
 use crate::canvas::{self, AxesSpec, Canvas, Sample, de, with_axes};
 use crate::geom::{self, Frame, Rect};
+use crate::layout::LabelKind;
 use crate::model::{
-    Chart, ColorScale, HeatMap, LineChart, Marker, Panels, Scatter, TextLabel, VLine, XBand,
-    finite_extent,
+    Chart, ColorScale, HeatMap, LegendPosition, LineChart, Marker, Panels, Scatter, TextLabel,
+    VLine, XBand, finite_extent,
 };
 use crate::style::{self, BAND_EDGE, BAND_FILL, GRID, palette, palette_or_black};
 
@@ -181,6 +182,7 @@ fn band_and_vline_labels<DB: DrawingBackend>(
             .map(|k| Rect::at(cx, f.rect.y0 + 6.0 + k as f64 * (sz.1 + 2.0), sz.0, sz.1))
             .collect();
         let at = geom::place(&cands, &f.rect, taken);
+        crate::layout::label(label, LabelKind::Reference, Some(at));
         cv.halo_text(label, &at, &st)?;
     }
     let st = style::text(style::NOTE_SIZE).color(&VLINE);
@@ -198,6 +200,7 @@ fn band_and_vline_labels<DB: DrawingBackend>(
                 cands.push(Rect::at(x - 4.0 - sz.0, y, sz.0, sz.1));
             }
             let at = geom::place(&cands, &f.rect, taken);
+            crate::layout::label(label, LabelKind::Reference, Some(at));
             cv.halo_text(label, &at, &st)?;
         }
     }
@@ -211,6 +214,7 @@ fn markers<DB: DrawingBackend>(cv: &Canvas<DB>, f: &Frame, ms: &[Marker]) -> Res
             && f.rect.contains(p)
         {
             cv.marker(p, m.shape, &palette_or_black(m.color))?;
+            crate::layout::with_current(|l| l.markers.push(p));
         }
     }
     Ok(())
@@ -243,8 +247,16 @@ fn marker_labels<DB: DrawingBackend>(
             continue;
         }
         let sz = Canvas::<DB>::halo_size(cv.text_size(label, &st)?);
-        let at = geom::place(&Canvas::<DB>::around(p, sz), &f.rect, taken);
-        cv.halo_text(label, &at, &st)?;
+        // The ring around the marker (a label further away would name the wrong one); a
+        // label that fits nowhere there is dropped (recorded in the layout).
+        let cands = Canvas::<DB>::around(p, sz);
+        match geom::place_free(&cands, &f.rect, taken) {
+            Some(at) => {
+                crate::layout::label(label, LabelKind::Marker, Some(at));
+                cv.halo_text(label, &at, &st)?;
+            }
+            None => crate::layout::label(label, LabelKind::Marker, None),
+        }
     }
     Ok(())
 }
@@ -265,12 +277,44 @@ fn text_labels<DB: DrawingBackend>(
             continue;
         }
         let (w, h) = Canvas::<DB>::halo_size(cv.text_size(&l.text, &st)?);
-        let r = Rect::at(x - w / 2.0, y - h / 2.0, w, h).clamped_into(&f.rect);
+        let centred = Rect::at(x - w / 2.0, y - h / 2.0, w, h);
+        if l.optional {
+            // Centred, else stacked below / above at the same abscissa; dropped if no box
+            // is free.
+            // (Each moved into the plot area as little as possible, so a label anchored near
+            // an edge still fits.)
+            let mut cands = vec![centred.clamped_into(&f.rect)];
+            let stack = if l.max_shift == 0 {
+                TEXT_STACK
+            } else {
+                l.max_shift as usize
+            };
+            for k in 1..=stack {
+                for sgn in [1.0, -1.0] {
+                    let d = sgn * k as f64 * (h + 2.0);
+                    cands.push(Rect::at(centred.x0, centred.y0 + d, w, h).clamped_into(&f.rect));
+                }
+            }
+            match geom::place_free(&cands, &f.rect, taken) {
+                Some(r) => {
+                    crate::layout::label(&l.text, LabelKind::Text, Some(r));
+                    cv.halo_text(&l.text, &r, &st)?;
+                }
+                None => crate::layout::label(&l.text, LabelKind::Text, None),
+            }
+            continue;
+        }
+        let r = centred.clamped_into(&f.rect);
         taken.push(r);
+        crate::layout::label(&l.text, LabelKind::Text, Some(r));
         cv.halo_text(&l.text, &r, &st)?;
     }
     Ok(())
 }
+
+/// How many label heights an optional text label may move below or above its position by
+/// default.
+const TEXT_STACK: usize = 8;
 
 fn frame_box<DB: DrawingBackend>(cv: &Canvas<DB>, f: &Frame) -> Result<(), PlotError> {
     cv.outline(&f.rect, &BLACK, 1)
@@ -304,6 +348,19 @@ fn draw_line<DB: DrawingBackend>(
     let y_ext = finite_extent(pts().filter(|p| p.0 >= x.0 && p.0 <= x.1).map(|p| p.1));
     let y = axis_range("y_range", c.y_range, y_ext, true, log)?;
 
+    let entries: Vec<(String, Sample)> = c
+        .series
+        .iter()
+        .enumerate()
+        .filter(|(_, s)| !s.name.is_empty())
+        .map(|(i, s)| {
+            (
+                s.name.clone(),
+                Sample::Line(s.style, palette(s.color.unwrap_or(i))),
+            )
+        })
+        .collect();
+    let right_reserve = outside_legend_reserve(&cv, &entries, c.legend)?;
     let spec = AxesSpec {
         title: &c.title,
         title_size,
@@ -313,20 +370,17 @@ fn draw_line<DB: DrawingBackend>(
         y,
         log_y: log,
         grid: true,
-        right_reserve: 0.0,
+        right_reserve,
         x2: c.x2.as_ref(),
     };
     let f = with_axes(&cv, &spec, |f, _, _| band_fills(&cv, f, &c.bands))?;
+    crate::layout::begin_chart(&f);
     vline_strokes(&cv, &f, &c.vlines)?;
     let mut occ = Vec::new();
-    let mut entries = Vec::new();
     for (i, s) in c.series.iter().enumerate() {
         let col = palette(s.color.unwrap_or(i));
         cv.data_line(&f, &s.points, s.style, &col)?;
         canvas::occupancy(&f, &s.points, &mut occ);
-        if !s.name.is_empty() {
-            entries.push((s.name.clone(), Sample::Line(s.style, col)));
-        }
     }
     markers(&cv, &f, &c.markers)?;
     occ.extend(c.markers.iter().filter_map(|m| f.px((m.x, m.y))));
@@ -334,7 +388,44 @@ fn draw_line<DB: DrawingBackend>(
     band_and_vline_labels(&cv, &f, &c.bands, &c.vlines, &mut taken)?;
     cv.legend(&f, &entries, c.legend, &occ, &mut taken)?;
     marker_labels(&cv, &f, &c.markers, &mut taken)?;
+    text_labels(&cv, &f, &c.labels, &mut taken)?;
     frame_box(&cv, &f)
+}
+
+/// The legend position of a chart kind without room outside its plot area: `Right` → `Auto`.
+fn inside(p: LegendPosition) -> LegendPosition {
+    if p == LegendPosition::Right {
+        LegendPosition::Auto
+    } else {
+        p
+    }
+}
+
+/// Room to reserve right of the plot area for a legend outside it (0 unless `Right`).
+fn outside_legend_reserve<DB: DrawingBackend>(
+    cv: &Canvas<DB>,
+    entries: &[(String, Sample)],
+    pos: LegendPosition,
+) -> Result<f64, PlotError> {
+    if pos != LegendPosition::Right || entries.is_empty() {
+        return Ok(0.0);
+    }
+    Ok(canvas::LEGEND_OUTSIDE_GAP + cv.legend_size(entries)?.0)
+}
+
+/// Horizontal extent in pixels of the finite points of a polyline inside the plot's y range
+/// (0 for fewer than two).
+fn pixel_width(f: &Frame, pts: &[(f64, f64)]) -> f64 {
+    let xs = pts
+        .iter()
+        .filter(|p| p.0.is_finite() && p.1.is_finite())
+        .filter_map(|&p| f.px(p))
+        .filter(|p| p.1 >= f.rect.y0 - 0.5 && p.1 <= f.rect.y1 + 0.5)
+        .map(|p| p.0.clamp(f.rect.x0, f.rect.x1));
+    match finite_extent(xs) {
+        Some((a, b)) => b - a,
+        None => 0.0,
+    }
 }
 
 /// Cell edges from strictly increasing centres (half-way between neighbours, half a spacing
@@ -559,23 +650,45 @@ fn draw_heat<DB: DrawingBackend>(
         area.draw(&img).map_err(de)
     })?;
 
+    crate::layout::begin_chart(&f);
     band_edges(&cv, &f, &hm.bands)?;
     let mut occ = Vec::new();
     let mut entries = Vec::new();
+    let (mut omitted, mut thin) = (0usize, 0usize);
     for o in &hm.overlays {
         let col = palette_or_black(o.color);
-        cv.data_line(&f, &o.points, o.style, &col)?;
-        canvas::occupancy(&f, &o.points, &mut occ);
         if let Some(l) = o.label.as_deref().filter(|l| !l.is_empty()) {
             entries.push((l.to_string(), Sample::Line(o.style, col)));
         }
+        let wpx = pixel_width(&f, &o.points);
+        if wpx < o.skip_below_px {
+            omitted += 1;
+            continue;
+        }
+        if wpx < o.thin_below_px {
+            thin += 1;
+            cv.data_line_w(&f, &o.points, o.style, &col, 1)?;
+        } else {
+            cv.data_line(&f, &o.points, o.style, &col)?;
+        }
+        canvas::occupancy(&f, &o.points, &mut occ);
+    }
+    crate::layout::with_current(|l| {
+        l.omitted_overlays = omitted;
+        l.thin_overlays = thin;
+    });
+    if omitted > 0 && !hm.omitted_note.is_empty() {
+        entries.push((
+            hm.omitted_note.replace("{n}", &omitted.to_string()),
+            Sample::Note,
+        ));
     }
     markers(&cv, &f, &hm.markers)?;
     occ.extend(hm.markers.iter().filter_map(|m| f.px((m.x, m.y))));
     let mut taken = Vec::new();
     band_and_vline_labels(&cv, &f, &hm.bands, &[], &mut taken)?;
     text_labels(&cv, &f, &hm.labels, &mut taken)?;
-    cv.legend(&f, &entries, hm.legend, &occ, &mut taken)?;
+    cv.legend(&f, &entries, inside(hm.legend), &occ, &mut taken)?;
     marker_labels(&cv, &f, &hm.markers, &mut taken)?;
     frame_box(&cv, &f)?;
 
@@ -663,6 +776,7 @@ fn draw_scatter<DB: DrawingBackend>(
         right_reserve: 0.0,
     };
     let f = with_axes(&cv, &spec, |f, xt, yt| {
+        crate::layout::begin_chart(f);
         if !raster {
             return band_fills(&cv, f, &sc.bands);
         }
@@ -754,7 +868,7 @@ fn draw_scatter<DB: DrawingBackend>(
         .filter(|(_, g)| !g.name.is_empty())
         .map(|(i, g)| (g.name.clone(), Sample::Square(color(i))))
         .collect();
-    cv.legend(&f, &entries, sc.legend, &occ, &mut taken)?;
+    cv.legend(&f, &entries, inside(sc.legend), &occ, &mut taken)?;
     marker_labels(&cv, &f, &sc.markers, &mut taken)?;
     frame_box(&cv, &f)
 }

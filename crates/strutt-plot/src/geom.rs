@@ -340,6 +340,21 @@ pub(crate) fn place(candidates: &[Rect], bounds: &Rect, taken: &mut Vec<Rect>) -
     chosen
 }
 
+/// The first candidate inside `bounds` that overlaps nothing in `taken` (added to `taken`),
+/// or `None` when every candidate is out of bounds or taken.
+pub(crate) fn place_free(
+    candidates: &[Rect],
+    bounds: &Rect,
+    taken: &mut Vec<Rect>,
+) -> Option<Rect> {
+    let chosen = candidates
+        .iter()
+        .find(|c| bounds.contains_rect(c) && !taken.iter().any(|t| t.overlaps(c)))
+        .copied()?;
+    taken.push(chosen);
+    Some(chosen)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

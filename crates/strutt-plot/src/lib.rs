@@ -28,6 +28,7 @@
 mod canvas;
 mod charts;
 mod geom;
+pub mod layout;
 mod model;
 mod style;
 mod svgimage;
@@ -36,6 +37,7 @@ use std::path::{Path, PathBuf};
 
 use plotters::prelude::*;
 
+pub use layout::{ChartLayout, LabelKind, PixelBox, PlacedLabel, layout};
 pub use model::{
     Chart, ColorScale, DEFAULT_HEIGHT, DEFAULT_PANEL_HEIGHT, DEFAULT_PANEL_WIDTH, DEFAULT_WIDTH,
     HeatMap, LegendPosition, LineChart, LineStyle, Marker, MarkerShape, Panels, Polyline, Scatter,

@@ -108,6 +108,10 @@ pub enum LegendPosition {
     LowerLeft,
     /// Inside the plot area, bottom right.
     LowerRight,
+    /// Outside the plot area, to its right (the plot area narrows to make room), so it
+    /// covers no data. Line charts only; heat maps (colour bar on the right) and scatters
+    /// treat it as [`LegendPosition::Auto`].
+    Right,
     /// No legend.
     Hidden,
 }
@@ -246,6 +250,9 @@ pub struct LineChart {
     pub legend: LegendPosition,
     /// A secondary x axis along the top (`None`: none).
     pub x2: Option<SecondaryAxis>,
+    /// Free text labels (e.g. naming lines at their ends).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub labels: Vec<TextLabel>,
 }
 
 impl LineChart {
@@ -276,6 +283,10 @@ impl LineChart {
         for m in &mut self.markers {
             m.x *= sx;
             m.y *= sy;
+        }
+        for l in &mut self.labels {
+            l.x *= sx;
+            l.y *= sy;
         }
         for v in &mut self.vlines {
             v.x *= sx;
@@ -362,6 +373,18 @@ pub struct Polyline {
     pub color: Option<usize>,
     /// Legend entry; `None` leaves it out of the legend.
     pub label: Option<String>,
+    /// Not stroked when its drawn horizontal extent is below this many pixels (0: always
+    /// stroked); such overlays are counted in the heat map's [`HeatMap::omitted_note`].
+    #[serde(skip_serializing_if = "is_zero")]
+    pub skip_below_px: f64,
+    /// Stroked 1 px wide (instead of the data-line width) when its drawn horizontal extent
+    /// is below this many pixels (0: never).
+    #[serde(skip_serializing_if = "is_zero")]
+    pub thin_below_px: f64,
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }
 
 /// Text placed at a data position (centred on it), with a white halo for legibility.
@@ -374,6 +397,20 @@ pub struct TextLabel {
     pub y: f64,
     /// The text (Unicode: Greek and sub/superscripts render with the embedded font).
     pub text: String,
+    /// Placed with collision avoidance: centred on its position if that box is free, else
+    /// the nearest free box stacked below or above it (same abscissa); dropped when none is
+    /// free (see [`crate::layout`]). A non-optional label is always drawn, clamped into the
+    /// plot area.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub optional: bool,
+    /// How many label heights an optional label may move below or above its position
+    /// (0: the default, 8).
+    #[serde(skip_serializing_if = "is_zero_u8")]
+    pub max_shift: u8,
+}
+
+fn is_zero_u8(v: &u8) -> bool {
+    *v == 0
 }
 
 /// A scalar field on a rectilinear grid, drawn as one raster with a colour bar.
@@ -415,6 +452,10 @@ pub struct HeatMap {
     /// A secondary x axis along the top (`None`: none).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub x2: Option<SecondaryAxis>,
+    /// Legend line added when overlays were left unstroked ([`Polyline::skip_below_px`]);
+    /// `{n}` is replaced by their number. Empty: no note.
+    #[serde(skip_serializing_if = "String::is_empty")]
+    pub omitted_note: String,
 }
 
 impl HeatMap {

@@ -112,11 +112,13 @@ fn heat_map(nx: usize, ny: usize) -> HeatMap {
             style: LineStyle::Dashed,
             color: None,
             label: Some("boundary".into()),
+            ..Default::default()
         }],
         labels: vec![TextLabel {
             x: 2.0,
             y: 0.8,
             text: "principal tongue".into(),
+            ..Default::default()
         }],
         markers: vec![Marker {
             x: 1.2,
@@ -132,6 +134,7 @@ fn heat_map(nx: usize, ny: usize) -> HeatMap {
         }],
         legend: LegendPosition::Auto,
         x2: None,
+        ..Default::default()
     }
 }
 

@@ -230,7 +230,15 @@ pub fn drive_section(
     ));
     figures.push((
         "drive_campbell".into(),
-        campbell(case, &modes, rpm_range).into(),
+        crate::figures::campbell::drive_campbell_chart(
+            &case.name,
+            case.model.pinion_teeth,
+            &modes,
+            &res,
+            rpm_range,
+            RESONANCE_ORDERS,
+        )
+        .into(),
     ));
     doc.figure(
         "drive_campbell",
@@ -355,64 +363,6 @@ pub fn drive_section(
         case_phase_clear: case_clear,
         liouville_residual_max: map.liouville_residual_max,
     })
-}
-
-/// Campbell diagram: mode frequencies against pinion speed with the excitation orders.
-fn campbell(case: &DriveCase, modes: &[Mode], range: [f64; 2]) -> LineChart {
-    let zp = case.model.pinion_teeth as f64;
-    let top_rpm = (range[1] * 1.2).max(1.0);
-    let fmax = modes.iter().map(|m| m.frequency_hz).fold(0.0, f64::max) * 1.2;
-    let mut series: Vec<Series> = modes
-        .iter()
-        .enumerate()
-        .map(|(i, m)| Series {
-            name: format!("mode {i}: {:.1} Hz ({})", m.frequency_hz, m.label),
-            points: vec![(0.0, m.frequency_hz), (top_rpm, m.frequency_hz)],
-            style: LineStyle::Solid,
-            color: Some(i),
-        })
-        .collect();
-    for j in 1..=4u32 {
-        let f = |rpm: f64| j as f64 * zp * rpm / 60.0;
-        series.push(Series {
-            name: if j == 1 {
-                "j f_e (forced), j = 1…4".into()
-            } else {
-                String::new()
-            },
-            points: vec![(0.0, 0.0), (top_rpm, f(top_rpm))],
-            style: LineStyle::Dashed,
-            color: Some(4),
-        });
-    }
-    for n in 1..=4u32 {
-        // Primary parametric resonance f_e = 2 f_i / n ⇔ f_i = n f_e / 2.
-        let f = |rpm: f64| n as f64 * zp * rpm / 120.0;
-        series.push(Series {
-            name: if n == 1 {
-                "n f_e / 2 (primary parametric), n = 1…4".into()
-            } else {
-                String::new()
-            },
-            points: vec![(0.0, 0.0), (top_rpm, f(top_rpm))],
-            style: LineStyle::Dotted,
-            color: Some(5),
-        });
-    }
-    LineChart {
-        title: format!("{}: Campbell diagram of the whole drive", case.name),
-        x_label: "pinion speed (rpm)".into(),
-        y_label: "frequency (Hz)".into(),
-        x_range: Some((0.0, top_rpm)),
-        y_range: Some((0.0, fmax)),
-        series,
-        bands: vec![XBand {
-            x_min: range[0],
-            x_max: range[1],
-            label: Some("operating range".into()),
-        }],
-        ..Default::default()
-    }
 }
 
 /// The pre-load subsection: required pre-load (lower end of the feasible interval) and, near a

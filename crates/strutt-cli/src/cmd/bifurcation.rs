@@ -168,7 +168,7 @@ pub fn run(args: Args) -> Result<u8, CliError> {
     let chart = (!args.no_plots).then(|| {
         let mut sub = subtitle(&case.params);
         if !is_omega {
-            sub = format!("{sub}, Ω = {}", case.params.omega);
+            sub = format!("{sub}, Ω = {}", strutt_model::view::sig4(case.params.omega));
         }
         bifurcation_chart(&res, &case.name, &sub)
     });

@@ -49,16 +49,19 @@ impl ParamFlags {
 
 /// Short parameter summary for chart titles.
 pub fn subtitle(p: &Params) -> String {
+    use strutt_model::view::sig4;
     format!(
         "ζ = {}, κ₁ = {}, mean force {}, η₁ = {}, backlash {}",
-        p.zeta,
-        p.stiffness.kappa1(),
-        p.fbar,
-        p.ste
-            .iter()
-            .find(|h| h.order == 1)
-            .map_or(0.0, |h| h.amplitude),
-        p.backlash
+        sig4(p.zeta),
+        sig4(p.stiffness.kappa1()),
+        sig4(p.fbar),
+        sig4(
+            p.ste
+                .iter()
+                .find(|h| h.order == 1)
+                .map_or(0.0, |h| h.amplitude)
+        ),
+        sig4(p.backlash)
     )
 }
 

@@ -143,7 +143,7 @@ pub fn time_charts(
             let h = &s.history;
             let n = h.tau.partition_point(|&t| t <= end);
             Series {
-                name: format!("ζ = {}", s.params.zeta),
+                name: format!("ζ = {}", strutt_model::view::sig4(s.params.zeta)),
                 points: decimate_minmax(&h.tau[..n], &h.x[..n], 3000),
                 style: LineStyle::Solid,
                 color: Some(i),
@@ -668,4 +668,211 @@ pub fn bifurcation_chart(
         chart.x_label = "pinion speed (rpm)".into();
     }
     Chart::Scatter(chart)
+}
+
+/// Grid of the stability map zoomed on the operating range (Ω points, κ points).
+pub const OPERATING_MAP_GRID: (usize, usize) = (321, 41);
+/// Margin of the zoomed map on each side of the operating range (fraction of its ends:
+/// from (1 − m)·min to (1 + m)·max).
+pub const OPERATING_MAP_MARGIN: f64 = 0.08;
+
+/// The stability map zoomed on the operating range: the damped Ω × κ map (κ axis as the
+/// report's maps, `ay`) over the case's speed range with [`OPERATING_MAP_MARGIN`], every
+/// tongue whose centre 2/n lies inside traced and labelled "n=…" with collision avoidance
+/// (labels that find no free place are dropped and named in the caption), the operating
+/// point and range. Drawn over pinion rpm when the case has gear data. Returns the figure
+/// (stem `map_operating`; caption from [`operating_map_caption`]); `None` when the range is
+/// a single speed.
+pub fn operating_map(
+    case: &Case,
+    range: &OperatingRange,
+    ay: strutt_map::Axis,
+    base: &strutt_model::Params,
+    kappa: f64,
+) -> Result<Option<(String, Chart)>, crate::error::ReportError> {
+    use strutt_model::view::sig4;
+    let [w0, w1] = range.omega;
+    if w1 <= w0 {
+        return Ok(None);
+    }
+    let (nx, ny) = OPERATING_MAP_GRID;
+    let ax = strutt_map::Axis {
+        min: (1.0 - OPERATING_MAP_MARGIN) * w0,
+        max: (1.0 + OPERATING_MAP_MARGIN) * w1,
+        n: nx,
+    };
+    let ay = strutt_map::Axis { n: ny, ..ay };
+    let damped = strutt_map::MapSpec::omega_kappa(ax, ay, base.clone());
+    let undamped = strutt_map::MapSpec::omega_kappa(
+        ax,
+        ay,
+        strutt_model::Params {
+            zeta: 0.0,
+            ..base.clone()
+        },
+    );
+    let err = |e: strutt_map::MapError| {
+        crate::error::ReportError::Numerical(format!("zoomed stability map: {e}"))
+    };
+    let (md, mu) = rayon::join(
+        || strutt_map::compute(&damped, &|| {}),
+        || strutt_map::compute(&undamped, &|| {}),
+    );
+    let (md, mu) = (md.map_err(err)?, mu.map_err(err)?);
+    let p = &case.params;
+    let conv = case.conversion.as_ref();
+    let cosine = strutt_map::spec::kappa_is_cosine(&p.stiffness);
+    let (ksym, kval) = if cosine {
+        ("κ", sig4(kappa))
+    } else {
+        ("Δk_pp", format!("{} %", sig4(100.0 * kappa)))
+    };
+    let speed = match conv {
+        Some(c) => format!("{} rpm", sig4(c.rpm_from_omega(p.omega))),
+        None => format!("Ω = {}", sig4(p.omega)),
+    };
+    let op = OperatingPoint {
+        omega: p.omega,
+        y: kappa,
+        label: format!("operating point {speed}, {ksym} = {kval}"),
+    };
+    let span = match range.rpm {
+        Some([a, b]) => format!("{}–{} rpm", sig4(a), sig4(b)),
+        None => format!("Ω = {}–{}", sig4(w0), sig4(w1)),
+    };
+    let panel = |m: &strutt_map::StabilityMap, title: String| {
+        let mut h = heat_map(m, &title, Some(&op));
+        h.bands.extend(band(range));
+        Chart::Heat(in_pinion_rpm(
+            with_y_axis_for(h, m.raster.plane, &p.stiffness),
+            conv,
+        ))
+    };
+    let chart = Chart::Panels(Panels {
+        title: format!(
+            "{}: stability over the operating range {span}, undamped and damped",
+            case.name
+        ),
+        columns: 2,
+        charts: vec![
+            panel(&mu, "undamped, ζ = 0".into()),
+            panel(&md, format!("damped, ζ = {}", sig4(p.zeta))),
+        ],
+    });
+    Ok(Some(("map_operating".into(), chart)))
+}
+
+/// The caption of the zoomed map `chart` (from [`operating_map`]), read off the chart and
+/// its rendered layout: the tongues labelled, the labels the renderer dropped for want of
+/// room, the boundaries left unstroked.
+pub fn operating_map_caption(
+    case: &Case,
+    range: &OperatingRange,
+    chart: &Chart,
+) -> Result<String, crate::error::ReportError> {
+    use strutt_model::view::sig4;
+    let Chart::Panels(panels) = chart else {
+        return Err(crate::error::ReportError::Numerical(
+            "zoomed stability map: not a pair of heat maps".into(),
+        ));
+    };
+    let p = &case.params;
+    let conv = case.conversion.as_ref();
+    let ksym = if strutt_map::spec::kappa_is_cosine(&p.stiffness) {
+        "κ"
+    } else {
+        "Δk_pp"
+    };
+    let span = match range.rpm {
+        Some([a, b]) => format!("{}–{} rpm", sig4(a), sig4(b)),
+        None => format!("Ω = {}–{}", sig4(range.omega[0]), sig4(range.omega[1])),
+    };
+    let order = |t: &str| t.trim_start_matches("n=").parse::<u32>().ok();
+    let (w, hgt) = chart.default_size();
+    let lay = strutt_plot::layout(chart, w, hgt)
+        .map_err(|e| crate::error::ReportError::Numerical(format!("zoomed map layout: {e}")))?;
+    let list = |v: &[u32]| {
+        v.iter()
+            .map(|n| n.to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let mut parts = Vec::new();
+    let mut grid = (0, 0);
+    for (k, (c, l)) in panels.charts.iter().zip(&lay).enumerate() {
+        let Chart::Heat(h) = c else { continue };
+        grid = (h.x.len(), h.y.len());
+        let orders: Vec<u32> = h.labels.iter().filter_map(|l| order(&l.text)).collect();
+        let dropped: Vec<u32> = l.dropped().iter().filter_map(|t| order(t)).collect();
+        let which = if k == 0 {
+            "undamped (left)".to_string()
+        } else {
+            format!("at the case damping ζ = {} (right)", sig4(p.zeta))
+        };
+        let mut t = match (orders.first(), orders.last()) {
+            (Some(a), Some(b)) if orders.len() > 1 => format!(
+                "{which}: {} tongues traced and labelled, n = {a}…{b}",
+                orders.len()
+            ),
+            (Some(a), _) => format!("{which}: tongue n = {a} traced"),
+            _ => format!("{which}: no tongue opens inside this window"),
+        };
+        if !dropped.is_empty() {
+            t.push_str(&format!(
+                " (labels left out for want of room: n = {})",
+                list(&dropped)
+            ));
+        }
+        if l.omitted_overlays > 0 {
+            t.push_str(&format!(
+                "; {} tongues narrower than {} px shown by their colour only (boundary not stroked)",
+                l.omitted_overlays,
+                crate::figures::map::SKIP_BELOW_PX
+            ));
+        }
+        parts.push(t);
+    }
+    let caption = format!(
+        "Stability maps zoomed on the operating range ({span}, {} % margin each side; {} × {} grid): Floquet exponent λ over ({}, {ksym}); solid: μ = −1, dashed: μ = +1; diamond: the operating point. {}.",
+        sig4(100.0 * OPERATING_MAP_MARGIN),
+        grid.0,
+        grid.1,
+        if conv.is_some() {
+            "pinion speed, Ω along the top"
+        } else {
+            "Ω"
+        },
+        parts.join("; ")
+    );
+    Ok(caption)
+}
+/// Adds the zoomed map's figure to `doc` right after the last of the report's other map
+/// figures (or at the end), when `figures` holds it.
+pub fn insert_operating_map(
+    doc: &mut crate::doc::Doc,
+    case: &Case,
+    range: &OperatingRange,
+    figures: &[(String, Chart)],
+) -> Result<(), crate::error::ReportError> {
+    use crate::doc::Block;
+    let Some((stem, chart)) = figures.iter().find(|(s, _)| s == "map_operating") else {
+        return Ok(());
+    };
+    let caption = operating_map_caption(case, range, chart)?;
+    let at = doc
+        .blocks
+        .iter()
+        .rposition(|b| {
+            matches!(b, Block::Figure { stem, .. }
+                if ["map_omega_kappa", "ince_strutt", "map_omega_zeta"].contains(&stem.as_str()))
+        })
+        .map_or(doc.blocks.len(), |i| i + 1);
+    doc.blocks.insert(
+        at,
+        Block::Figure {
+            stem: stem.clone(),
+            caption,
+        },
+    );
+    Ok(())
 }

@@ -338,7 +338,8 @@ pub fn build(case: &Case, progress: &dyn Fn(&str)) -> Result<Report, ReportError
             crate::figures::campbell::campbell_chart(&c.campbell, &case.name).into(),
         ));
     }
-    let doc = text::document(&results, &figures);
+    let mut doc = text::document(&results, &figures);
+    charts::insert_operating_map(&mut doc, case, &range, &figures)?;
     Ok(Report {
         results,
         figures,
@@ -490,6 +491,8 @@ fn maps_section(
         maps.push(summary(&mu, &undamped, "ince_strutt", 0.0));
         maps.push(summary(&mz, &zspec, "map_omega_zeta", kc));
         map_charts = charts::maps(case, range, &md, &mu, &mz, kc);
+        // The map zoomed on the operating range (figure `map_operating`).
+        map_charts.extend(charts::operating_map(case, range, ay, &sp, kc)?);
         let (sx, so, orders) = margin::search_window(range.omega);
         open_at_study_kappa = margin::open_tongues(&sp, study_kappa, sx, so, &orders, range.omega)?;
     } else {

@@ -29,15 +29,122 @@ pub const COLORBAR_LABEL: &str = "Floquet exponent λ = ln ρ / T   (λ > 0 unst
 const MIN_HALF_FRACTION: f64 = 0.25;
 /// Smallest span of the colour scale (a map with no variation still gets a scale).
 const MIN_SPAN: f64 = 1e-3;
-/// Tongue labels sit this fraction of the y span below the top of the map …
-const LABEL_DROP: f64 = 0.06;
-/// … or this deeper drop when a label at the first height is closer than
-/// [`LABEL_MIN_GAP`] (fraction of the Ω span); with both heights taken, no label.
-const LABEL_DROP_ALT: f64 = 0.14;
-/// Minimum Ω separation (fraction of the span) of two labels at the same height.
-const LABEL_MIN_GAP: f64 = 0.14;
-/// Tongues narrower than this fraction of the Ω span at the top of the map get no label.
-const LABEL_MIN_WIDTH: f64 = 0.012;
+/// Tongue labels sit this fraction of the y span inside the edge where the tongues are
+/// widest (the renderer moves a label that would overlap another and drops it when no place
+/// is free: see [`strutt_plot::layout`]).
+const LABEL_DROP: f64 = 0.05;
+/// A tongue's boundary is not stroked when the tongue is narrower than this (pixels) on
+/// the chart: the colours show it, and a legend note counts them.
+pub const SKIP_BELOW_PX: f64 = 2.0;
+/// … and stroked 1 px wide when narrower than this (pixels).
+pub const THIN_BELOW_PX: f64 = 10.0;
+/// The legend note of the tongues left unstroked.
+pub const OMITTED_NOTE: &str = "{n} tongues narrower than 2 px: boundary not drawn";
+
+/// Whether the raster shows tongue `x_lo`…`x_hi` closed on some grid row strictly between
+/// `ya` and `yb`: a row with at least two cell centres in [x_lo, x_hi] none of which is
+/// unstable. (A row with fewer cells inside cannot tell: not closed.)
+fn raster_closed_between(r: &strutt_map::Raster, ya: f64, yb: f64, x_lo: f64, x_hi: f64) -> bool {
+    let (y0, y1) = (ya.min(yb), ya.max(yb));
+    let cols: Vec<usize> = (0..r.omega.len())
+        .filter(|&i| r.omega[i] >= x_lo && r.omega[i] <= x_hi)
+        .collect();
+    if cols.len() < 2 {
+        return false;
+    }
+    (0..r.y.len())
+        .filter(|&j| r.y[j] > y0 && r.y[j] < y1)
+        .any(|j| cols.iter().all(|&i| r.stable[i][j] || r.marginal[i][j]))
+}
+
+/// The closed (or map-edge-open) paths of one tongue: its left and right edge points
+/// (ordered from the tip outwards, as traced), split into islands wherever
+/// `closed_between(y_a, y_b, x_lo, x_hi)` says the tongue is closed between two traced
+/// rows. Each island is one path: its left edge outer → inner, the tip (first island), its
+/// right edge inner → outer, and — where the island ends inside the map (before a gap) —
+/// back to its first point, so two islands are never joined by a line.
+pub fn tongue_paths(
+    left: &[[f64; 2]],
+    right: &[[f64; 2]],
+    tip: Option<[f64; 2]>,
+    closed_between: &dyn Fn(f64, f64, f64, f64) -> bool,
+) -> Vec<Vec<(f64, f64)>> {
+    // Rows in tip → outward order: (y, left x, right x).
+    let mut rows: Vec<(f64, Option<f64>, Option<f64>)> = Vec::new();
+    let outward =
+        |pts: &[[f64; 2]]| pts.len() >= 2 && pts[pts.len() - 1][1] >= pts[0][1] || pts.len() < 2;
+    let up = if left.len() >= 2 {
+        outward(left)
+    } else {
+        outward(right)
+    };
+    for p in left {
+        rows.push((p[1], Some(p[0]), None));
+    }
+    for p in right {
+        match rows.iter_mut().find(|r| r.0 == p[1]) {
+            Some(r) => r.2 = Some(p[0]),
+            None => rows.push((p[1], None, Some(p[0]))),
+        }
+    }
+    rows.sort_by(|a, b| {
+        if up {
+            a.0.total_cmp(&b.0)
+        } else {
+            b.0.total_cmp(&a.0)
+        }
+    });
+    let mut islands: Vec<Vec<(f64, Option<f64>, Option<f64>)>> = Vec::new();
+    for row in rows {
+        let split = islands
+            .last()
+            .and_then(|isl| isl.last())
+            .is_some_and(|prev| {
+                let xs = [prev.1, prev.2, row.1, row.2];
+                let lo = xs.iter().flatten().copied().fold(f64::INFINITY, f64::min);
+                let hi = xs
+                    .iter()
+                    .flatten()
+                    .copied()
+                    .fold(f64::NEG_INFINITY, f64::max);
+                closed_between(prev.0, row.0, lo, hi)
+            });
+        match islands.last_mut() {
+            Some(isl) if !split => isl.push(row),
+            _ => islands.push(vec![row]),
+        }
+    }
+    let count = islands.len();
+    let mut paths = Vec::new();
+    for (k, isl) in islands.iter().enumerate() {
+        let mut pts: Vec<(f64, f64)> = isl
+            .iter()
+            .rev()
+            .filter_map(|r| r.1.map(|x| (x, r.0)))
+            .collect();
+        if k == 0
+            && let Some(t) = tip
+        {
+            pts.push((t[0], t[1]));
+        }
+        pts.extend(isl.iter().filter_map(|r| r.2.map(|x| (x, r.0))));
+        // An island that ends before a gap is closed across its outer row.
+        if k + 1 < count
+            && let Some(&first) = pts.first()
+        {
+            pts.push(first);
+        }
+        if pts.len() >= 2 {
+            paths.push(pts);
+        }
+    }
+    if paths.is_empty()
+        && let Some(t) = tip
+    {
+        paths.push(vec![(t[0], t[1]), (t[0], t[1])]);
+    }
+    paths
+}
 
 /// The operating point to mark, with its label.
 #[derive(Debug, Clone, PartialEq)]
@@ -141,19 +248,16 @@ pub fn heat_map(map: &StabilityMap, title: &str, op: Option<&OperatingPoint>) ->
         .fold((0.0f64, 0.0f64), |(a, b), &v| (a.min(v), b.max(v)));
     let hi = hi.max(MIN_HALF_FRACTION * -lo).max(MIN_SPAN);
     let lo = lo.min(-MIN_HALF_FRACTION * hi).min(-MIN_SPAN);
-    let (x_span, y_span) = (
-        r.omega[r.omega.len() - 1] - r.omega[0],
-        r.y[r.y.len() - 1] - r.y[0],
-    );
+    let y_span = r.y[r.y.len() - 1] - r.y[0];
     let mut overlays = Vec::new();
     let mut labels = Vec::new();
     let mut seen = [false; 2];
-    let mut placed: Vec<(f64, bool)> = Vec::new();
     let orders: Vec<u32> = {
         let mut o: Vec<u32> = map.tongues.boundaries.iter().map(|b| b.order).collect();
         o.dedup();
         o
     };
+    let closed = |ya: f64, yb: f64, lo: f64, hi: f64| raster_closed_between(r, ya, yb, lo, hi);
     for n in orders {
         let edge = |e: Edge| -> Option<&Boundary> {
             map.tongues
@@ -163,18 +267,14 @@ pub fn heat_map(map: &StabilityMap, title: &str, op: Option<&OperatingPoint>) ->
         };
         let (l, rt) = (edge(Edge::Left), edge(Edge::Right));
         let kind = TongueKind::of_order(n);
-        // One polyline per tongue: left edge from the top down, the tip, right edge up.
-        let mut pts: Vec<(f64, f64)> = Vec::new();
-        if let Some(b) = l {
-            pts.extend(b.points.iter().rev().map(|p| (p[0], p[1])));
-        }
-        if let Some(t) = l.or(rt).and_then(|b| b.tip) {
-            pts.push((t[0], t[1]));
-        }
-        if let Some(b) = rt {
-            pts.extend(b.points.iter().map(|p| (p[0], p[1])));
-        }
-        if pts.len() < 2 {
+        let none: &[[f64; 2]] = &[];
+        let paths = tongue_paths(
+            l.map_or(none, |b| &b.points),
+            rt.map_or(none, |b| &b.points),
+            l.or(rt).and_then(|b| b.tip),
+            &closed,
+        );
+        if paths.is_empty() {
             continue;
         }
         let k = (kind == TongueKind::Divergence) as usize;
@@ -189,6 +289,14 @@ pub fn heat_map(map: &StabilityMap, title: &str, op: Option<&OperatingPoint>) ->
                 }
             )
         });
+        // One polyline per tongue: its islands separated by a break (NaN), never joined.
+        let mut pts: Vec<(f64, f64)> = Vec::new();
+        for (i, p) in paths.iter().enumerate() {
+            if i > 0 {
+                pts.push((f64::NAN, f64::NAN));
+            }
+            pts.extend(p);
+        }
         overlays.push(Polyline {
             points: pts,
             style: match kind {
@@ -197,39 +305,31 @@ pub fn heat_map(map: &StabilityMap, title: &str, op: Option<&OperatingPoint>) ->
             },
             color: None,
             label,
+            skip_below_px: SKIP_BELOW_PX,
+            thin_below_px: THIN_BELOW_PX,
         });
-        // Label inside the tongue near its widest traced row.
-        if let (Some(lb), Some(rb)) = (l, rt)
-            && let (Some(lp), Some(rp)) = (lb.points.last(), rb.points.last())
-            && (rp[0] - lp[0]) >= LABEL_MIN_WIDTH * x_span
-        {
-            let x = 0.5 * (lp[0] + rp[0]);
-            // First free level (none closer than LABEL_MIN_GAP at the same height).
-            let free = |lvl: bool| {
-                !placed.iter().any(|&(px, pl): &(f64, bool)| {
-                    pl == lvl && (px - x).abs() < LABEL_MIN_GAP * x_span
-                })
-            };
-            let alt = if free(false) {
-                false
-            } else if free(true) {
-                true
-            } else {
-                continue;
-            };
-            placed.push((x, alt));
-            // Tongues are widest at the top of an Ω × κ map and at the bottom of Ω × ζ.
-            let drop = if alt { LABEL_DROP_ALT } else { LABEL_DROP };
-            let y = match r.plane {
-                Plane::OmegaKappa => r.y[r.y.len() - 1] - drop * y_span,
-                Plane::OmegaZeta => r.y[0] + drop * y_span,
-            };
-            labels.push(TextLabel {
-                x,
-                y,
-                text: format!("n={n}, {}", mu_text(kind)),
-            });
-        }
+        // Label at the middle of the widest traced row, just inside the edge where the
+        // tongues are widest; the renderer avoids collisions and drops what cannot fit.
+        let outer = |b: Option<&Boundary>| b.and_then(|b| b.points.last()).map(|p| p[0]);
+        let x = match (outer(l), outer(rt)) {
+            (Some(a), Some(b)) => 0.5 * (a + b),
+            (Some(a), None) | (None, Some(a)) => a,
+            (None, None) => match l.or(rt).and_then(|b| b.tip) {
+                Some(t) => t[0],
+                None => continue,
+            },
+        };
+        let y = match r.plane {
+            Plane::OmegaKappa => r.y[r.y.len() - 1] - LABEL_DROP * y_span,
+            Plane::OmegaZeta => r.y[0] + LABEL_DROP * y_span,
+        };
+        labels.push(TextLabel {
+            x,
+            y,
+            text: format!("n={n}"),
+            optional: true,
+            max_shift: 0,
+        });
     }
     let markers = op
         .filter(|p| {
@@ -266,6 +366,7 @@ pub fn heat_map(map: &StabilityMap, title: &str, op: Option<&OperatingPoint>) ->
         bands: vec![],
         legend: LegendPosition::Auto,
         x2: None,
+        omitted_note: OMITTED_NOTE.into(),
     }
 }
 
@@ -357,6 +458,13 @@ pub fn critical_chart(stack: &strutt_map::stack::MapStack, title: &str) -> strut
     })
 }
 
+/// The symbol of an axis label: the last word before its parenthesised description
+/// ("mesh phase γ (mesh cycles)" → "γ", "worm stiffness k_w (N m/rad)" → "k_w").
+fn axis_symbol(label: &str) -> &str {
+    let head = label.split(" (").next().unwrap_or(label).trim();
+    head.rsplit(' ').next().unwrap_or(head)
+}
+
 /// Heat-map chart of a drive map: the leading exponent ln ρ / T over (pinion rpm, y), the
 /// refined boundaries as points by instability type, the operating range as a band and the
 /// case's y as a dashed line. `rpm_of` converts Ω to rpm.
@@ -419,6 +527,7 @@ pub fn drive_chart(
                 style: LineStyle::Points(2.0),
                 color: Some(color),
                 label: Some(name.into()),
+                ..Default::default()
             });
         }
     }
@@ -427,7 +536,12 @@ pub fn drive_chart(
             points: vec![(*first, g), (*last, g)],
             style: LineStyle::Dashed,
             color: None,
-            label: Some(format!("case: {g}")),
+            label: Some(format!(
+                "case {} = {}",
+                axis_symbol(y_label),
+                strutt_model::view::sig4(g)
+            )),
+            ..Default::default()
         });
     }
     HeatMap {
@@ -453,5 +567,6 @@ pub fn drive_chart(
             .unwrap_or_default(),
         legend: LegendPosition::default(),
         x2: None,
+        omitted_note: String::new(),
     }
 }

@@ -15,9 +15,9 @@ pub fn simulation_charts(sim: &Simulation, case: &str) -> Vec<(&'static str, Cha
     let p = &sim.params;
     let subtitle = format!(
         "ζ = {}, Ω = {}, κ₁ = {}",
-        p.zeta,
-        p.omega,
-        p.stiffness.kappa1()
+        strutt_model::view::sig4(p.zeta),
+        strutt_model::view::sig4(p.omega),
+        strutt_model::view::sig4(p.stiffness.kappa1())
     );
     let mut x_chart = LineChart {
         title: format!("{case}: transmission error x(τ)  ({subtitle})"),
