@@ -876,3 +876,91 @@ pub fn insert_operating_map(
     );
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The zoomed map of spur_19_87 (500–3000 rpm, ±8 %): the undamped panel traces and
+    /// labels every tongue whose centre Ω = 2/n lies inside the window (counted here from
+    /// 2/n directly); the drawn label boxes never overlap; the caption names exactly the
+    /// labels the renderer dropped; and the figure goes into the document after the other
+    /// map figures.
+    #[test]
+    fn zoomed_map_traces_every_tongue_and_names_dropped_labels() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../reports/cases/spur_19_87.toml");
+        let case = Case::load(&path).unwrap();
+        let range = crate::margin::operating_range(&case).unwrap();
+        let ay = strutt_map::Axis {
+            min: 0.0,
+            max: 0.6,
+            n: 81,
+        };
+        let base = crate::margin::stability_params(&case.params);
+        let kappa = strutt_map::spec::y_of(&case.params, strutt_map::Plane::OmegaKappa).unwrap();
+        let (stem, chart) = operating_map(&case, &range, ay, &base, kappa)
+            .unwrap()
+            .unwrap();
+        assert_eq!(stem, "map_operating");
+        let Chart::Panels(p) = &chart else {
+            panic!("a pair of maps")
+        };
+        let Chart::Heat(undamped) = &p.charts[0] else {
+            panic!("heat map")
+        };
+        let (w0, w1) = (
+            (1.0 - OPERATING_MAP_MARGIN) * range.omega[0],
+            (1.0 + OPERATING_MAP_MARGIN) * range.omega[1],
+        );
+        let expected: Vec<u32> = (1..1000u32)
+            .filter(|&n| {
+                let c = 2.0 / n as f64;
+                c >= w0 && c <= w1
+            })
+            .collect();
+        let mut labelled: Vec<u32> = undamped
+            .labels
+            .iter()
+            .filter_map(|l| l.text.strip_prefix("n=")?.parse().ok())
+            .collect();
+        labelled.sort_unstable();
+        assert_eq!(labelled, expected, "every tongue in the window is traced");
+        let (w, h) = chart.default_size();
+        let lay = strutt_plot::layout(&chart, w, h).unwrap();
+        for l in &lay {
+            let boxes: Vec<_> = l.labels.iter().filter_map(|b| b.rect).collect();
+            for (i, a) in boxes.iter().enumerate() {
+                for b in &boxes[i + 1..] {
+                    assert!(!a.overlaps(b), "labels overlap: {a:?} {b:?}");
+                }
+            }
+        }
+        let caption = operating_map_caption(&case, &range, &chart).unwrap();
+        let dropped: Vec<String> = lay[0]
+            .dropped()
+            .iter()
+            .map(|t| t.trim_start_matches("n=").to_string())
+            .collect();
+        if dropped.is_empty() {
+            assert!(!caption.contains("left out"));
+        } else {
+            assert!(
+                caption.contains(&format!("n = {})", dropped.join(", "))),
+                "{caption}"
+            );
+        }
+        let mut doc = crate::doc::Doc {
+            title: "t".into(),
+            blocks: vec![],
+        };
+        doc.figure("map_omega_kappa", "a");
+        doc.figure("ince_strutt", "b");
+        doc.p("text");
+        insert_operating_map(&mut doc, &case, &range, &[(stem, chart)]).unwrap();
+        assert_eq!(
+            doc.figure_stems(),
+            vec!["map_omega_kappa", "ince_strutt", "map_operating"]
+        );
+    }
+}

@@ -381,3 +381,146 @@ pub fn drive_campbell_chart(
         ..Default::default()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use strutt_plot::{Chart, ChartLayout, LabelKind};
+
+    fn case_path(name: &str) -> std::path::PathBuf {
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../reports/cases")
+            .join(name)
+    }
+
+    fn render(c: LineChart) -> ChartLayout {
+        let chart = Chart::Line(c);
+        let (w, h) = chart.default_size();
+        strutt_plot::layout(&chart, w, h).unwrap().remove(0)
+    }
+
+    fn no_label_overlaps(l: &ChartLayout) {
+        let boxes: Vec<_> = l.labels.iter().filter_map(|p| p.rect).collect();
+        for (i, a) in boxes.iter().enumerate() {
+            for b in &boxes[i + 1..] {
+                assert!(!a.overlaps(b), "labels overlap: {a:?} and {b:?}");
+            }
+        }
+    }
+
+    /// The drive's chart marks every resonance the report text lists (orders ≤ 6 in the
+    /// operating range) at the crossing of its order line with its mode line, computed here
+    /// from the closed forms (forced j Z_p n / 60 = f_i, primary n Z_p n / 120 = f_i, sum
+    /// n Z_p n / 60 = f_i + f_k): the model's rpm agrees to 1e-12 relative and the drawn
+    /// marker to half a pixel (the renderer rounds to whole pixels). The y range contains every
+    /// crossing and stops below the 863/872 Hz pinion modes, so the crossings at 128 Hz fill
+    /// more than half of the plot height; every crossing label is drawn, none overlap.
+    #[test]
+    fn drive_chart_marks_the_listed_crossings() {
+        let case = strutt_model::DriveCase::load(&case_path("dual_pinion.toml"))
+            .unwrap()
+            .unwrap();
+        let model = &case.model;
+        let modes = model.modes(case.engaged());
+        let range = [5.0, 160.0];
+        let mut res = model.resonances(&modes, 6);
+        res.retain(|r| r.rpm >= range[0] && r.rpm <= range[1]);
+        assert!(!res.is_empty());
+        let zp = model.pinion_teeth as f64;
+        let c = drive_campbell_chart(&case.name, model.pinion_teeth, &modes, &res, range, 6);
+        let l = render(c.clone());
+        assert_eq!(
+            l.markers.len(),
+            res.len(),
+            "every listed crossing is marked"
+        );
+        let f = |i: usize| modes[i].frequency_hz;
+        for (r, px) in res.iter().zip(&l.markers) {
+            let (rpm, hz) = match r.kind {
+                ResonanceKind::Forced => {
+                    (60.0 * f(r.modes[0]) / (r.order as f64 * zp), f(r.modes[0]))
+                }
+                ResonanceKind::Primary => {
+                    (120.0 * f(r.modes[0]) / (r.order as f64 * zp), f(r.modes[0]))
+                }
+                ResonanceKind::Sum => {
+                    let s = f(r.modes[0]) + f(r.modes[1]);
+                    (60.0 * s / (r.order as f64 * zp), 0.5 * s)
+                }
+            };
+            assert!((r.rpm - rpm).abs() <= 1e-12 * rpm, "{} vs {rpm}", r.rpm);
+            let want = l.px((rpm, hz));
+            assert!(
+                (px.0 - want.0).abs() <= 0.5 && (px.1 - want.1).abs() <= 0.5,
+                "marker {px:?} vs {want:?} for {r:?}"
+            );
+            assert!(hz >= l.y_range.0 && hz <= l.y_range.1);
+            assert!(rpm >= l.x_range.0 && rpm <= l.x_range.1);
+        }
+        let top = res
+            .iter()
+            .map(|r| resonance_hz(r, &modes))
+            .fold(0.0, f64::max);
+        assert!(l.y_range.1 < f(1), "the far pinion modes are off the chart");
+        assert!(top / l.y_range.1 > 0.5, "crossings use the chart's height");
+        let dropped: Vec<_> = l
+            .labels
+            .iter()
+            .filter(|p| p.kind == LabelKind::Marker && p.rect.is_none())
+            .collect();
+        assert!(dropped.is_empty(), "crossing labels dropped: {dropped:?}");
+        no_label_overlaps(&l);
+        // The legend is outside the plot area: it covers no crossing.
+        let lg = l.legend.unwrap();
+        assert!(lg.x0 >= l.plot_area.x1);
+        // Lines: j = 1…6 forced and n = 1…6 parametric, as the text's order limit.
+        assert!(c.series.iter().any(|s| s.name.contains("j = 1…6")));
+        assert!(c.series.iter().any(|s| s.name.contains("n = 1…6")));
+    }
+
+    /// The single-mesh chart of spur_19_87 (500–3000 rpm): every crossing is marked at its
+    /// closed-form position (forced 60 f / (j Z1) at f, parametric 120 f / (n Z1) at 2f/n) to
+    /// half a pixel, inside the y range, and the labels drawn never overlap.
+    #[test]
+    fn single_mesh_chart_marks_every_crossing() {
+        use strutt_model::campbell::{CampbellOptions, Mode, campbell};
+        let case = strutt_model::Case::load(&case_path("spur_19_87.toml")).unwrap();
+        let conv = case.conversion.as_ref().unwrap();
+        let fnat = conv.natural_hz();
+        let z1 = conv.pinion_teeth as f64;
+        let c = campbell(
+            &[Mode {
+                label: "mesh mode".into(),
+                hz: fnat,
+            }],
+            conv.pinion_teeth,
+            &CampbellOptions {
+                rpm: [500.0, 3000.0],
+                mesh_orders: None,
+                parametric_orders: None,
+            },
+        )
+        .unwrap();
+        let l = render(campbell_chart(&c, &case.name));
+        assert_eq!(l.markers.len(), c.crossings.len());
+        for x in &c.crossings {
+            let (rpm, hz) = match x.kind {
+                CrossingKind::Forced => (60.0 * fnat / (x.order as f64 * z1), fnat),
+                CrossingKind::Parametric => (
+                    120.0 * fnat / (x.order as f64 * z1),
+                    2.0 * fnat / x.order as f64,
+                ),
+            };
+            assert!((x.rpm - rpm).abs() <= 1e-12 * rpm);
+            assert!(hz >= l.y_range.0 && hz <= l.y_range.1);
+            let want = l.px((rpm, hz));
+            assert!(
+                l.markers
+                    .iter()
+                    .any(|p| (p.0 - want.0).abs() <= 0.5 && (p.1 - want.1).abs() <= 0.5),
+                "no marker at {want:?} for {x:?}"
+            );
+        }
+        no_label_overlaps(&l);
+    }
+}

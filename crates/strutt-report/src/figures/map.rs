@@ -61,22 +61,28 @@ fn raster_closed_between(r: &strutt_map::Raster, ya: f64, yb: f64, x_lo: f64, x_
 /// (ordered from the tip outwards, as traced), split into islands wherever
 /// `closed_between(y_a, y_b, x_lo, x_hi)` says the tongue is closed between two traced
 /// rows. Each island is one path: its left edge outer → inner, the tip (first island), its
-/// right edge inner → outer, and — where the island ends inside the map (before a gap) —
-/// back to its first point, so two islands are never joined by a line.
+/// right edge inner → outer, and — where the island ends inside the map (before a gap, or
+/// short of `y_edge`, the map edge the tongue opens towards) — back to its first point, so
+/// two islands are never joined by a line.
 pub fn tongue_paths(
     left: &[[f64; 2]],
     right: &[[f64; 2]],
     tip: Option<[f64; 2]>,
+    y_edge: f64,
     closed_between: &dyn Fn(f64, f64, f64, f64) -> bool,
 ) -> Vec<Vec<(f64, f64)>> {
     // Rows in tip → outward order: (y, left x, right x).
     let mut rows: Vec<(f64, Option<f64>, Option<f64>)> = Vec::new();
-    let outward =
-        |pts: &[[f64; 2]]| pts.len() >= 2 && pts[pts.len() - 1][1] >= pts[0][1] || pts.len() < 2;
-    let up = if left.len() >= 2 {
-        outward(left)
+    // Whether y grows from the tip outwards (Ω × κ) or falls (Ω × ζ).
+    let longer = if left.len() >= right.len() {
+        left
     } else {
-        outward(right)
+        right
+    };
+    let up = match (longer.first(), longer.last(), tip) {
+        (Some(a), Some(b), _) if longer.len() >= 2 => b[1] >= a[1],
+        (Some(a), _, Some(t)) => a[1] >= t[1],
+        _ => y_edge >= longer.first().map_or(y_edge, |a| a[1]),
     };
     for p in left {
         rows.push((p[1], Some(p[0]), None));
@@ -128,8 +134,10 @@ pub fn tongue_paths(
             pts.push((t[0], t[1]));
         }
         pts.extend(isl.iter().filter_map(|r| r.2.map(|x| (x, r.0))));
-        // An island that ends before a gap is closed across its outer row.
-        if k + 1 < count
+        // An island that ends inside the map is closed across its outer row.
+        let outer_y = isl[isl.len() - 1].0;
+        let at_edge = (outer_y - y_edge).abs() <= 1e-9 * y_edge.abs().max(1.0);
+        if (k + 1 < count || !at_edge)
             && let Some(&first) = pts.first()
         {
             pts.push(first);
@@ -258,6 +266,11 @@ pub fn heat_map(map: &StabilityMap, title: &str, op: Option<&OperatingPoint>) ->
         o
     };
     let closed = |ya: f64, yb: f64, lo: f64, hi: f64| raster_closed_between(r, ya, yb, lo, hi);
+    // The edge the tongues open towards (their traced rows end there unless they close).
+    let y_open = match r.plane {
+        Plane::OmegaKappa => r.y[r.y.len() - 1],
+        Plane::OmegaZeta => r.y[0],
+    };
     for n in orders {
         let edge = |e: Edge| -> Option<&Boundary> {
             map.tongues
@@ -272,6 +285,7 @@ pub fn heat_map(map: &StabilityMap, title: &str, op: Option<&OperatingPoint>) ->
             l.map_or(none, |b| &b.points),
             rt.map_or(none, |b| &b.points),
             l.or(rt).and_then(|b| b.tip),
+            y_open,
             &closed,
         );
         if paths.is_empty() {
@@ -568,5 +582,104 @@ pub fn drive_chart(
         legend: LegendPosition::default(),
         x2: None,
         omitted_note: String::new(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A 20 × 20 Ω × κ raster whose cells are unstable in `islands` (column range, row
+    /// range), stable elsewhere.
+    fn raster(islands: &[(std::ops::Range<usize>, std::ops::Range<usize>)]) -> strutt_map::Raster {
+        let n = 20;
+        let unstable = |i: usize, j: usize| {
+            islands
+                .iter()
+                .any(|(a, b)| a.contains(&i) && b.contains(&j))
+        };
+        strutt_map::Raster {
+            plane: Plane::OmegaKappa,
+            omega: (0..n).map(|i| i as f64).collect(),
+            y: (0..n).map(|j| j as f64).collect(),
+            spectral_radius: (0..n)
+                .map(|i| {
+                    (0..n)
+                        .map(|j| if unstable(i, j) { 1.5 } else { 0.9 })
+                        .collect()
+                })
+                .collect(),
+            stable: (0..n)
+                .map(|i| (0..n).map(|j| !unstable(i, j)).collect())
+                .collect(),
+            marginal: vec![vec![false; n]; n],
+            inaccurate_points: 0,
+            first_inaccurate: None,
+            trace: vec![vec![0.0; n]; n],
+            det: vec![vec![0.81; n]; n],
+            liouville_residual_max: 0.0,
+        }
+    }
+
+    /// Edges of one tongue traced on rows 2–5 and 7–10 (the tracer skips row 6, where the
+    /// tongue is closed), around cells 8–11.
+    fn edges() -> (Vec<[f64; 2]>, Vec<[f64; 2]>) {
+        let rows = [2.0, 3.0, 4.0, 5.0, 7.0, 8.0, 9.0, 10.0];
+        (
+            rows.iter().map(|&y| [7.6, y]).collect(),
+            rows.iter().map(|&y| [11.4, y]).collect(),
+        )
+    }
+
+    /// Two islands one raster row apart (row 6 stable) stay two closed paths, neither
+    /// crossing row 6; with row 6 unstable (one island) the same traced points give one
+    /// closed path.
+    #[test]
+    fn two_islands_one_cell_apart_stay_two_closed_paths() {
+        let (l, r) = edges();
+        let two = raster(&[(8..12, 2..6), (8..12, 7..11)]);
+        let closed = |a, b, lo, hi| raster_closed_between(&two, a, b, lo, hi);
+        let paths = tongue_paths(&l, &r, None, 19.0, &closed);
+        assert_eq!(paths.len(), 2, "{paths:?}");
+        for p in &paths {
+            assert_eq!(p.first(), p.last(), "closed: {p:?}");
+            let (lo, hi) = p
+                .iter()
+                .fold((f64::MAX, f64::MIN), |(a, b), q| (a.min(q.1), b.max(q.1)));
+            assert!(hi < 6.0 || lo > 6.0, "path crosses the stable row 6: {p:?}");
+        }
+        let one = raster(&[(8..12, 2..11)]);
+        let closed = |a, b, lo, hi| raster_closed_between(&one, a, b, lo, hi);
+        let paths = tongue_paths(&l, &r, None, 19.0, &closed);
+        assert_eq!(paths.len(), 1);
+        // Ends at row 10, short of the map edge (19): closed there too.
+        assert_eq!(paths[0].first(), paths[0].last());
+    }
+
+    /// A tongue open to the map edge with its tip inside: one path from the outer left point
+    /// through the tip to the outer right point, not closed across the edge.
+    #[test]
+    fn open_tongue_is_one_path_through_its_tip() {
+        let l: Vec<[f64; 2]> = (1..=19)
+            .map(|j| [10.0 - 0.2 * j as f64, j as f64])
+            .collect();
+        let r: Vec<[f64; 2]> = (1..=19)
+            .map(|j| [10.0 + 0.2 * j as f64, j as f64])
+            .collect();
+        let never = |_: f64, _: f64, _: f64, _: f64| false;
+        let paths = tongue_paths(&l, &r, Some([10.0, 0.0]), 19.0, &never);
+        assert_eq!(paths.len(), 1);
+        let p = &paths[0];
+        assert_eq!(p.len(), 39);
+        assert_eq!(p[19], (10.0, 0.0));
+        assert_eq!(p[0], l[18].into());
+        assert_eq!(p[38], r[18].into());
+    }
+
+    #[test]
+    fn axis_symbols() {
+        assert_eq!(axis_symbol("mesh phase γ (mesh cycles)"), "γ");
+        assert_eq!(axis_symbol("worm stiffness k_w (N m/rad)"), "k_w");
+        assert_eq!(axis_symbol("κ (stiffness variation, both meshes)"), "κ");
     }
 }
