@@ -220,7 +220,18 @@ fn markers<DB: DrawingBackend>(cv: &Canvas<DB>, f: &Frame, ms: &[Marker]) -> Res
     Ok(())
 }
 
-/// Marker labels, placed to avoid everything in `taken` (and the markers themselves).
+/// The markers' own boxes, obstacles for every label placed after them.
+fn marker_obstacles(f: &Frame, ms: &[Marker], taken: &mut Vec<Rect>) {
+    taken.extend(
+        ms.iter()
+            .filter_map(|m| f.px((m.x, m.y)))
+            .filter(|p| f.rect.contains(*p))
+            .map(|(x, y)| Rect::at(x - 9.0, y - 9.0, 18.0, 18.0)),
+    );
+}
+
+/// Marker labels, placed to avoid everything in `taken` (the markers themselves included:
+/// see [`marker_obstacles`]).
 fn marker_labels<DB: DrawingBackend>(
     cv: &Canvas<DB>,
     f: &Frame,
@@ -228,17 +239,6 @@ fn marker_labels<DB: DrawingBackend>(
     taken: &mut Vec<Rect>,
 ) -> Result<(), PlotError> {
     let st = style::text(style::NOTE_SIZE);
-    let visible: Vec<(f64, f64)> = ms
-        .iter()
-        .filter_map(|m| f.px((m.x, m.y)))
-        .filter(|p| f.rect.contains(*p))
-        .collect();
-    // The markers themselves are obstacles.
-    taken.extend(
-        visible
-            .iter()
-            .map(|&(x, y)| Rect::at(x - 9.0, y - 9.0, 18.0, 18.0)),
-    );
     for m in ms {
         let (Some(p), Some(label)) = (f.px((m.x, m.y)), m.label.as_deref()) else {
             continue;
@@ -385,6 +385,7 @@ fn draw_line<DB: DrawingBackend>(
     markers(&cv, &f, &c.markers)?;
     occ.extend(c.markers.iter().filter_map(|m| f.px((m.x, m.y))));
     let mut taken = Vec::new();
+    marker_obstacles(&f, &c.markers, &mut taken);
     band_and_vline_labels(&cv, &f, &c.bands, &c.vlines, &mut taken)?;
     cv.legend(&f, &entries, c.legend, &occ, &mut taken)?;
     marker_labels(&cv, &f, &c.markers, &mut taken)?;
@@ -686,6 +687,7 @@ fn draw_heat<DB: DrawingBackend>(
     markers(&cv, &f, &hm.markers)?;
     occ.extend(hm.markers.iter().filter_map(|m| f.px((m.x, m.y))));
     let mut taken = Vec::new();
+    marker_obstacles(&f, &hm.markers, &mut taken);
     band_and_vline_labels(&cv, &f, &hm.bands, &[], &mut taken)?;
     text_labels(&cv, &f, &hm.labels, &mut taken)?;
     cv.legend(&f, &entries, inside(hm.legend), &occ, &mut taken)?;
@@ -858,6 +860,7 @@ fn draw_scatter<DB: DrawingBackend>(
         );
     }
     let mut taken = Vec::new();
+    marker_obstacles(&f, &sc.markers, &mut taken);
     band_and_vline_labels(&cv, &f, &sc.bands, &[], &mut taken)?;
     markers(&cv, &f, &sc.markers)?;
     occ.extend(sc.markers.iter().filter_map(|m| f.px((m.x, m.y))));

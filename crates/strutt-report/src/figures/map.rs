@@ -57,6 +57,10 @@ fn raster_closed_between(r: &strutt_map::Raster, ya: f64, yb: f64, x_lo: f64, x_
         .any(|j| cols.iter().all(|&i| r.stable[i][j] || r.marginal[i][j]))
 }
 
+/// One traced row of a tongue: y, the left edge's Ω and the right edge's Ω (either may be
+/// missing where that edge left the map's Ω range).
+type Row = (f64, Option<f64>, Option<f64>);
+
 /// The closed (or map-edge-open) paths of one tongue: its left and right edge points
 /// (ordered from the tip outwards, as traced), split into islands wherever
 /// `closed_between(y_a, y_b, x_lo, x_hi)` says the tongue is closed between two traced
@@ -72,7 +76,7 @@ pub fn tongue_paths(
     closed_between: &dyn Fn(f64, f64, f64, f64) -> bool,
 ) -> Vec<Vec<(f64, f64)>> {
     // Rows in tip → outward order: (y, left x, right x).
-    let mut rows: Vec<(f64, Option<f64>, Option<f64>)> = Vec::new();
+    let mut rows: Vec<Row> = Vec::new();
     // Whether y grows from the tip outwards (Ω × κ) or falls (Ω × ζ).
     let longer = if left.len() >= right.len() {
         left
@@ -100,7 +104,7 @@ pub fn tongue_paths(
             b.0.total_cmp(&a.0)
         }
     });
-    let mut islands: Vec<Vec<(f64, Option<f64>, Option<f64>)>> = Vec::new();
+    let mut islands: Vec<Vec<Row>> = Vec::new();
     for row in rows {
         let split = islands
             .last()
