@@ -805,9 +805,9 @@ pub fn operating_map_caption(
         let orders: Vec<u32> = h.labels.iter().filter_map(|l| order(&l.text)).collect();
         let dropped: Vec<u32> = l.dropped().iter().filter_map(|t| order(t)).collect();
         let which = if k == 0 {
-            "undamped (left)".to_string()
+            "Undamped (left)".to_string()
         } else {
-            format!("at the case damping ζ = {} (right)", sig4(p.zeta))
+            format!("At the case damping ζ = {} (right)", sig4(p.zeta))
         };
         let mut t = match (orders.first(), orders.last()) {
             (Some(a), Some(b)) if orders.len() > 1 => format!(
@@ -833,8 +833,8 @@ pub fn operating_map_caption(
         parts.push(t);
     }
     let caption = format!(
-        "Stability maps zoomed on the operating range ({span}, {} % margin each side; {} × {} grid): Floquet exponent λ over ({}, {ksym}); solid: μ = −1, dashed: μ = +1; diamond: the operating point. {}.",
-        sig4(100.0 * OPERATING_MAP_MARGIN),
+        "Stability maps zoomed on the operating range ({span}, {:.0} % margin each side; {} × {} grid): Floquet exponent λ over ({}, {ksym}); solid: μ = −1, dashed: μ = +1; diamond: the operating point. {}.",
+        100.0 * OPERATING_MAP_MARGIN,
         grid.0,
         grid.1,
         if conv.is_some() {
@@ -842,7 +842,7 @@ pub fn operating_map_caption(
         } else {
             "Ω"
         },
-        parts.join("; ")
+        parts.join(". ")
     );
     Ok(caption)
 }
