@@ -41,29 +41,41 @@ pub const THIN_BELOW_PX: f64 = 10.0;
 /// The legend note of the tongues left unstroked.
 pub const OMITTED_NOTE: &str = "{n} tongues narrower than 2 px: boundary not drawn";
 
-/// Whether the raster shows tongue `x_lo`…`x_hi` closed on some grid row strictly between
-/// `ya` and `yb`: a row with at least two cell centres in [x_lo, x_hi] none of which is
-/// unstable. (A row with fewer cells inside cannot tell: not closed.)
-fn raster_closed_between(r: &strutt_map::Raster, ya: f64, yb: f64, x_lo: f64, x_hi: f64) -> bool {
-    let (y0, y1) = (ya.min(yb), ya.max(yb));
-    let cols: Vec<usize> = (0..r.omega.len())
-        .filter(|&i| r.omega[i] >= x_lo && r.omega[i] <= x_hi)
-        .collect();
-    if cols.len() < 2 {
-        return false;
-    }
+/// Whether the raster shows the tongue closed on some grid row strictly between two traced
+/// rows `a` and `b`: a grid row where the tongue's interval, interpolated linearly between
+/// the two traced rows, holds at least two cell centres and none of them is unstable. (A row
+/// whose interval holds fewer cells, or whose edges are unknown, cannot tell: not closed.)
+fn raster_closed_between(r: &strutt_map::Raster, a: &Row, b: &Row) -> bool {
+    let (l0, l1) = match (a.1, b.1) {
+        (Some(x), Some(y)) => (x, y),
+        (Some(x), None) | (None, Some(x)) => (x, x),
+        (None, None) => return false,
+    };
+    let (r0, r1) = match (a.2, b.2) {
+        (Some(x), Some(y)) => (x, y),
+        (Some(x), None) | (None, Some(x)) => (x, x),
+        (None, None) => return false,
+    };
+    let (y0, y1) = (a.0.min(b.0), a.0.max(b.0));
     (0..r.y.len())
         .filter(|&j| r.y[j] > y0 && r.y[j] < y1)
-        .any(|j| cols.iter().all(|&i| r.stable[i][j] || r.marginal[i][j]))
+        .any(|j| {
+            let t = (r.y[j] - a.0) / (b.0 - a.0);
+            let (lo, hi) = (l0 + t * (l1 - l0), r0 + t * (r1 - r0));
+            let cols: Vec<usize> = (0..r.omega.len())
+                .filter(|&i| r.omega[i] >= lo && r.omega[i] <= hi)
+                .collect();
+            cols.len() >= 2 && cols.iter().all(|&i| r.stable[i][j] || r.marginal[i][j])
+        })
 }
 
 /// One traced row of a tongue: y, the left edge's Ω and the right edge's Ω (either may be
 /// missing where that edge left the map's Ω range).
-type Row = (f64, Option<f64>, Option<f64>);
+pub type Row = (f64, Option<f64>, Option<f64>);
 
 /// The closed (or map-edge-open) paths of one tongue: its left and right edge points
 /// (ordered from the tip outwards, as traced), split into islands wherever
-/// `closed_between(y_a, y_b, x_lo, x_hi)` says the tongue is closed between two traced
+/// `closed_between(row_a, row_b)` says the tongue is closed between two traced
 /// rows. Each island is one path: its left edge outer → inner, the tip (first island), its
 /// right edge inner → outer, and — where the island ends inside the map (before a gap, or
 /// short of `y_edge`, the map edge the tongue opens towards) — back to its first point, so
@@ -73,7 +85,7 @@ pub fn tongue_paths(
     right: &[[f64; 2]],
     tip: Option<[f64; 2]>,
     y_edge: f64,
-    closed_between: &dyn Fn(f64, f64, f64, f64) -> bool,
+    closed_between: &dyn Fn(&Row, &Row) -> bool,
 ) -> Vec<Vec<(f64, f64)>> {
     // Rows in tip → outward order: (y, left x, right x).
     let mut rows: Vec<Row> = Vec::new();
@@ -109,16 +121,7 @@ pub fn tongue_paths(
         let split = islands
             .last()
             .and_then(|isl| isl.last())
-            .is_some_and(|prev| {
-                let xs = [prev.1, prev.2, row.1, row.2];
-                let lo = xs.iter().flatten().copied().fold(f64::INFINITY, f64::min);
-                let hi = xs
-                    .iter()
-                    .flatten()
-                    .copied()
-                    .fold(f64::NEG_INFINITY, f64::max);
-                closed_between(prev.0, row.0, lo, hi)
-            });
+            .is_some_and(|prev| closed_between(prev, &row));
         match islands.last_mut() {
             Some(isl) if !split => isl.push(row),
             _ => islands.push(vec![row]),
@@ -269,7 +272,7 @@ pub fn heat_map(map: &StabilityMap, title: &str, op: Option<&OperatingPoint>) ->
         o.dedup();
         o
     };
-    let closed = |ya: f64, yb: f64, lo: f64, hi: f64| raster_closed_between(r, ya, yb, lo, hi);
+    let closed = |a: &Row, b: &Row| raster_closed_between(r, a, b);
     // The edge the tongues open towards (their traced rows end there unless they close).
     let y_open = match r.plane {
         Plane::OmegaKappa => r.y[r.y.len() - 1],
@@ -642,7 +645,7 @@ mod tests {
     fn two_islands_one_cell_apart_stay_two_closed_paths() {
         let (l, r) = edges();
         let two = raster(&[(8..12, 2..6), (8..12, 7..11)]);
-        let closed = |a, b, lo, hi| raster_closed_between(&two, a, b, lo, hi);
+        let closed = |a: &Row, b: &Row| raster_closed_between(&two, a, b);
         let paths = tongue_paths(&l, &r, None, 19.0, &closed);
         assert_eq!(paths.len(), 2, "{paths:?}");
         for p in &paths {
@@ -653,7 +656,7 @@ mod tests {
             assert!(hi < 6.0 || lo > 6.0, "path crosses the stable row 6: {p:?}");
         }
         let one = raster(&[(8..12, 2..11)]);
-        let closed = |a, b, lo, hi| raster_closed_between(&one, a, b, lo, hi);
+        let closed = |a: &Row, b: &Row| raster_closed_between(&one, a, b);
         let paths = tongue_paths(&l, &r, None, 19.0, &closed);
         assert_eq!(paths.len(), 1);
         // Ends at row 10, short of the map edge (19): closed there too.
@@ -670,7 +673,7 @@ mod tests {
         let r: Vec<[f64; 2]> = (1..=19)
             .map(|j| [10.0 + 0.2 * j as f64, j as f64])
             .collect();
-        let never = |_: f64, _: f64, _: f64, _: f64| false;
+        let never = |_: &Row, _: &Row| false;
         let paths = tongue_paths(&l, &r, Some([10.0, 0.0]), 19.0, &never);
         assert_eq!(paths.len(), 1);
         let p = &paths[0];
