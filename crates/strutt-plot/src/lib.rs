@@ -8,6 +8,12 @@
 //! * Heat maps and large scatters are drawn as **one** raster; in SVG it is a single
 //!   `<image>` element holding a base64 PNG, so a 2000 × 2000 map stays small.
 //! * Output is deterministic: the same chart and size give the same bytes.
+//! * Labels never overlap: marker labels take the first free place around their marker,
+//!   optional [`TextLabel`]s the nearest free place stacked above or below theirs, and a
+//!   label with no free place is dropped. [`layout()`] renders a chart and returns where
+//!   everything went (plot area and data → pixel map, label boxes or `None` for dropped,
+//!   marker pixels, legend box), for captions that name dropped labels and for tests.
+//! * [`LegendPosition::Right`] puts a line chart's legend outside its plot area.
 //!
 //! ```no_run
 //! use strutt_plot::{Chart, LineChart, Series, LineStyle};

@@ -398,8 +398,9 @@ pub struct TextLabel {
     /// The text (Unicode: Greek and sub/superscripts render with the embedded font).
     pub text: String,
     /// Placed with collision avoidance: centred on its position if that box is free, else
-    /// the nearest free box stacked below or above it (same abscissa); dropped when none is
-    /// free (see [`crate::layout`]). A non-optional label is always drawn, clamped into the
+    /// the nearest free box stacked below or above it (same abscissa, moved into the plot
+    /// area where it would stick out); dropped when none is
+    /// free (see [`crate::layout()`]). A non-optional label is always drawn, clamped into the
     /// plot area.
     #[serde(skip_serializing_if = "std::ops::Not::not")]
     pub optional: bool,
