@@ -815,7 +815,7 @@ pub fn operating_map_caption(
                 orders.len()
             ),
             (Some(a), _) => format!("{which}: tongue n = {a} traced"),
-            _ => format!("{which}: no tongue opens inside this window"),
+            _ => format!("{which}: no tongue traced in this window"),
         };
         if !dropped.is_empty() {
             t.push_str(&format!(
