@@ -29,15 +29,137 @@ pub const COLORBAR_LABEL: &str = "Floquet exponent λ = ln ρ / T   (λ > 0 unst
 const MIN_HALF_FRACTION: f64 = 0.25;
 /// Smallest span of the colour scale (a map with no variation still gets a scale).
 const MIN_SPAN: f64 = 1e-3;
-/// Tongue labels sit this fraction of the y span below the top of the map …
-const LABEL_DROP: f64 = 0.06;
-/// … or this deeper drop when a label at the first height is closer than
-/// [`LABEL_MIN_GAP`] (fraction of the Ω span); with both heights taken, no label.
-const LABEL_DROP_ALT: f64 = 0.14;
-/// Minimum Ω separation (fraction of the span) of two labels at the same height.
-const LABEL_MIN_GAP: f64 = 0.14;
-/// Tongues narrower than this fraction of the Ω span at the top of the map get no label.
-const LABEL_MIN_WIDTH: f64 = 0.012;
+/// Tongue labels sit this fraction of the y span inside the edge where the tongues are
+/// widest (the renderer moves a label that would overlap another and drops it when no place
+/// is free: see [`strutt_plot::layout`]).
+const LABEL_DROP: f64 = 0.05;
+/// A tongue's boundary is not stroked when the tongue is narrower than this (pixels) on
+/// the chart: the colours show it, and a legend note counts them.
+pub const SKIP_BELOW_PX: f64 = 2.0;
+/// … and stroked 1 px wide when narrower than this (pixels).
+pub const THIN_BELOW_PX: f64 = 10.0;
+/// The legend note of the tongues left unstroked.
+pub const OMITTED_NOTE: &str = "{n} tongues narrower than 2 px: boundary not drawn";
+
+/// Whether the raster shows the tongue closed on some grid row strictly between two traced
+/// rows `a` and `b`: a grid row where the tongue's interval, interpolated linearly between
+/// the two traced rows, holds at least two cell centres and none of them is unstable. (A row
+/// whose interval holds fewer cells, or whose edges are unknown, cannot tell: not closed.)
+fn raster_closed_between(r: &strutt_map::Raster, a: &Row, b: &Row) -> bool {
+    let (l0, l1) = match (a.1, b.1) {
+        (Some(x), Some(y)) => (x, y),
+        (Some(x), None) | (None, Some(x)) => (x, x),
+        (None, None) => return false,
+    };
+    let (r0, r1) = match (a.2, b.2) {
+        (Some(x), Some(y)) => (x, y),
+        (Some(x), None) | (None, Some(x)) => (x, x),
+        (None, None) => return false,
+    };
+    let (y0, y1) = (a.0.min(b.0), a.0.max(b.0));
+    (0..r.y.len())
+        .filter(|&j| r.y[j] > y0 && r.y[j] < y1)
+        .any(|j| {
+            let t = (r.y[j] - a.0) / (b.0 - a.0);
+            let (lo, hi) = (l0 + t * (l1 - l0), r0 + t * (r1 - r0));
+            let cols: Vec<usize> = (0..r.omega.len())
+                .filter(|&i| r.omega[i] >= lo && r.omega[i] <= hi)
+                .collect();
+            cols.len() >= 2 && cols.iter().all(|&i| r.stable[i][j] || r.marginal[i][j])
+        })
+}
+
+/// One traced row of a tongue: y, the left edge's Ω and the right edge's Ω (either may be
+/// missing where that edge left the map's Ω range).
+pub type Row = (f64, Option<f64>, Option<f64>);
+
+/// The closed (or map-edge-open) paths of one tongue: its left and right edge points
+/// (ordered from the tip outwards, as traced), split into islands wherever
+/// `closed_between(row_a, row_b)` says the tongue is closed between two traced
+/// rows. Each island is one path: its left edge outer → inner, the tip (first island), its
+/// right edge inner → outer, and — where the island ends inside the map (before a gap, or
+/// short of `y_edge`, the map edge the tongue opens towards) — back to its first point, so
+/// two islands are never joined by a line.
+pub fn tongue_paths(
+    left: &[[f64; 2]],
+    right: &[[f64; 2]],
+    tip: Option<[f64; 2]>,
+    y_edge: f64,
+    closed_between: &dyn Fn(&Row, &Row) -> bool,
+) -> Vec<Vec<(f64, f64)>> {
+    // Rows in tip → outward order: (y, left x, right x).
+    let mut rows: Vec<Row> = Vec::new();
+    // Whether y grows from the tip outwards (Ω × κ) or falls (Ω × ζ).
+    let longer = if left.len() >= right.len() {
+        left
+    } else {
+        right
+    };
+    let up = match (longer.first(), longer.last(), tip) {
+        (Some(a), Some(b), _) if longer.len() >= 2 => b[1] >= a[1],
+        (Some(a), _, Some(t)) => a[1] >= t[1],
+        _ => y_edge >= longer.first().map_or(y_edge, |a| a[1]),
+    };
+    for p in left {
+        rows.push((p[1], Some(p[0]), None));
+    }
+    for p in right {
+        match rows.iter_mut().find(|r| r.0 == p[1]) {
+            Some(r) => r.2 = Some(p[0]),
+            None => rows.push((p[1], None, Some(p[0]))),
+        }
+    }
+    rows.sort_by(|a, b| {
+        if up {
+            a.0.total_cmp(&b.0)
+        } else {
+            b.0.total_cmp(&a.0)
+        }
+    });
+    let mut islands: Vec<Vec<Row>> = Vec::new();
+    for row in rows {
+        let split = islands
+            .last()
+            .and_then(|isl| isl.last())
+            .is_some_and(|prev| closed_between(prev, &row));
+        match islands.last_mut() {
+            Some(isl) if !split => isl.push(row),
+            _ => islands.push(vec![row]),
+        }
+    }
+    let count = islands.len();
+    let mut paths = Vec::new();
+    for (k, isl) in islands.iter().enumerate() {
+        let mut pts: Vec<(f64, f64)> = isl
+            .iter()
+            .rev()
+            .filter_map(|r| r.1.map(|x| (x, r.0)))
+            .collect();
+        if k == 0
+            && let Some(t) = tip
+        {
+            pts.push((t[0], t[1]));
+        }
+        pts.extend(isl.iter().filter_map(|r| r.2.map(|x| (x, r.0))));
+        // An island that ends inside the map is closed across its outer row.
+        let outer_y = isl[isl.len() - 1].0;
+        let at_edge = (outer_y - y_edge).abs() <= 1e-9 * y_edge.abs().max(1.0);
+        if (k + 1 < count || !at_edge)
+            && let Some(&first) = pts.first()
+        {
+            pts.push(first);
+        }
+        if pts.len() >= 2 {
+            paths.push(pts);
+        }
+    }
+    if paths.is_empty()
+        && let Some(t) = tip
+    {
+        paths.push(vec![(t[0], t[1]), (t[0], t[1])]);
+    }
+    paths
+}
 
 /// The operating point to mark, with its label.
 #[derive(Debug, Clone, PartialEq)]
@@ -141,18 +263,20 @@ pub fn heat_map(map: &StabilityMap, title: &str, op: Option<&OperatingPoint>) ->
         .fold((0.0f64, 0.0f64), |(a, b), &v| (a.min(v), b.max(v)));
     let hi = hi.max(MIN_HALF_FRACTION * -lo).max(MIN_SPAN);
     let lo = lo.min(-MIN_HALF_FRACTION * hi).min(-MIN_SPAN);
-    let (x_span, y_span) = (
-        r.omega[r.omega.len() - 1] - r.omega[0],
-        r.y[r.y.len() - 1] - r.y[0],
-    );
+    let y_span = r.y[r.y.len() - 1] - r.y[0];
     let mut overlays = Vec::new();
     let mut labels = Vec::new();
     let mut seen = [false; 2];
-    let mut placed: Vec<(f64, bool)> = Vec::new();
     let orders: Vec<u32> = {
         let mut o: Vec<u32> = map.tongues.boundaries.iter().map(|b| b.order).collect();
         o.dedup();
         o
+    };
+    let closed = |a: &Row, b: &Row| raster_closed_between(r, a, b);
+    // The edge the tongues open towards (their traced rows end there unless they close).
+    let y_open = match r.plane {
+        Plane::OmegaKappa => r.y[r.y.len() - 1],
+        Plane::OmegaZeta => r.y[0],
     };
     for n in orders {
         let edge = |e: Edge| -> Option<&Boundary> {
@@ -163,18 +287,15 @@ pub fn heat_map(map: &StabilityMap, title: &str, op: Option<&OperatingPoint>) ->
         };
         let (l, rt) = (edge(Edge::Left), edge(Edge::Right));
         let kind = TongueKind::of_order(n);
-        // One polyline per tongue: left edge from the top down, the tip, right edge up.
-        let mut pts: Vec<(f64, f64)> = Vec::new();
-        if let Some(b) = l {
-            pts.extend(b.points.iter().rev().map(|p| (p[0], p[1])));
-        }
-        if let Some(t) = l.or(rt).and_then(|b| b.tip) {
-            pts.push((t[0], t[1]));
-        }
-        if let Some(b) = rt {
-            pts.extend(b.points.iter().map(|p| (p[0], p[1])));
-        }
-        if pts.len() < 2 {
+        let none: &[[f64; 2]] = &[];
+        let paths = tongue_paths(
+            l.map_or(none, |b| &b.points),
+            rt.map_or(none, |b| &b.points),
+            l.or(rt).and_then(|b| b.tip),
+            y_open,
+            &closed,
+        );
+        if paths.is_empty() {
             continue;
         }
         let k = (kind == TongueKind::Divergence) as usize;
@@ -189,6 +310,14 @@ pub fn heat_map(map: &StabilityMap, title: &str, op: Option<&OperatingPoint>) ->
                 }
             )
         });
+        // One polyline per tongue: its islands separated by a break (NaN), never joined.
+        let mut pts: Vec<(f64, f64)> = Vec::new();
+        for (i, p) in paths.iter().enumerate() {
+            if i > 0 {
+                pts.push((f64::NAN, f64::NAN));
+            }
+            pts.extend(p);
+        }
         overlays.push(Polyline {
             points: pts,
             style: match kind {
@@ -197,39 +326,31 @@ pub fn heat_map(map: &StabilityMap, title: &str, op: Option<&OperatingPoint>) ->
             },
             color: None,
             label,
+            skip_below_px: SKIP_BELOW_PX,
+            thin_below_px: THIN_BELOW_PX,
         });
-        // Label inside the tongue near its widest traced row.
-        if let (Some(lb), Some(rb)) = (l, rt)
-            && let (Some(lp), Some(rp)) = (lb.points.last(), rb.points.last())
-            && (rp[0] - lp[0]) >= LABEL_MIN_WIDTH * x_span
-        {
-            let x = 0.5 * (lp[0] + rp[0]);
-            // First free level (none closer than LABEL_MIN_GAP at the same height).
-            let free = |lvl: bool| {
-                !placed.iter().any(|&(px, pl): &(f64, bool)| {
-                    pl == lvl && (px - x).abs() < LABEL_MIN_GAP * x_span
-                })
-            };
-            let alt = if free(false) {
-                false
-            } else if free(true) {
-                true
-            } else {
-                continue;
-            };
-            placed.push((x, alt));
-            // Tongues are widest at the top of an Ω × κ map and at the bottom of Ω × ζ.
-            let drop = if alt { LABEL_DROP_ALT } else { LABEL_DROP };
-            let y = match r.plane {
-                Plane::OmegaKappa => r.y[r.y.len() - 1] - drop * y_span,
-                Plane::OmegaZeta => r.y[0] + drop * y_span,
-            };
-            labels.push(TextLabel {
-                x,
-                y,
-                text: format!("n={n}, {}", mu_text(kind)),
-            });
-        }
+        // Label at the middle of the widest traced row, just inside the edge where the
+        // tongues are widest; the renderer avoids collisions and drops what cannot fit.
+        let outer = |b: Option<&Boundary>| b.and_then(|b| b.points.last()).map(|p| p[0]);
+        let x = match (outer(l), outer(rt)) {
+            (Some(a), Some(b)) => 0.5 * (a + b),
+            (Some(a), None) | (None, Some(a)) => a,
+            (None, None) => match l.or(rt).and_then(|b| b.tip) {
+                Some(t) => t[0],
+                None => continue,
+            },
+        };
+        let y = match r.plane {
+            Plane::OmegaKappa => r.y[r.y.len() - 1] - LABEL_DROP * y_span,
+            Plane::OmegaZeta => r.y[0] + LABEL_DROP * y_span,
+        };
+        labels.push(TextLabel {
+            x,
+            y,
+            text: format!("n={n}"),
+            optional: true,
+            max_shift: 0,
+        });
     }
     let markers = op
         .filter(|p| {
@@ -266,6 +387,7 @@ pub fn heat_map(map: &StabilityMap, title: &str, op: Option<&OperatingPoint>) ->
         bands: vec![],
         legend: LegendPosition::Auto,
         x2: None,
+        omitted_note: OMITTED_NOTE.into(),
     }
 }
 
@@ -357,6 +479,13 @@ pub fn critical_chart(stack: &strutt_map::stack::MapStack, title: &str) -> strut
     })
 }
 
+/// The symbol of an axis label: the last word before its parenthesised description
+/// ("mesh phase γ (mesh cycles)" → "γ", "worm stiffness k_w (N m/rad)" → "k_w").
+fn axis_symbol(label: &str) -> &str {
+    let head = label.split(" (").next().unwrap_or(label).trim();
+    head.rsplit(' ').next().unwrap_or(head)
+}
+
 /// Heat-map chart of a drive map: the leading exponent ln ρ / T over (pinion rpm, y), the
 /// refined boundaries as points by instability type, the operating range as a band and the
 /// case's y as a dashed line. `rpm_of` converts Ω to rpm.
@@ -419,6 +548,7 @@ pub fn drive_chart(
                 style: LineStyle::Points(2.0),
                 color: Some(color),
                 label: Some(name.into()),
+                ..Default::default()
             });
         }
     }
@@ -427,7 +557,12 @@ pub fn drive_chart(
             points: vec![(*first, g), (*last, g)],
             style: LineStyle::Dashed,
             color: None,
-            label: Some(format!("case: {g}")),
+            label: Some(format!(
+                "case {} = {}",
+                axis_symbol(y_label),
+                strutt_model::view::sig4(g)
+            )),
+            ..Default::default()
         });
     }
     HeatMap {
@@ -453,5 +588,105 @@ pub fn drive_chart(
             .unwrap_or_default(),
         legend: LegendPosition::default(),
         x2: None,
+        omitted_note: String::new(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A 20 × 20 Ω × κ raster whose cells are unstable in `islands` (column range, row
+    /// range), stable elsewhere.
+    fn raster(islands: &[(std::ops::Range<usize>, std::ops::Range<usize>)]) -> strutt_map::Raster {
+        let n = 20;
+        let unstable = |i: usize, j: usize| {
+            islands
+                .iter()
+                .any(|(a, b)| a.contains(&i) && b.contains(&j))
+        };
+        strutt_map::Raster {
+            plane: Plane::OmegaKappa,
+            omega: (0..n).map(|i| i as f64).collect(),
+            y: (0..n).map(|j| j as f64).collect(),
+            spectral_radius: (0..n)
+                .map(|i| {
+                    (0..n)
+                        .map(|j| if unstable(i, j) { 1.5 } else { 0.9 })
+                        .collect()
+                })
+                .collect(),
+            stable: (0..n)
+                .map(|i| (0..n).map(|j| !unstable(i, j)).collect())
+                .collect(),
+            marginal: vec![vec![false; n]; n],
+            inaccurate_points: 0,
+            first_inaccurate: None,
+            trace: vec![vec![0.0; n]; n],
+            det: vec![vec![0.81; n]; n],
+            liouville_residual_max: 0.0,
+        }
+    }
+
+    /// Edges of one tongue traced on rows 2–5 and 7–10 (the tracer skips row 6, where the
+    /// tongue is closed), around cells 8–11.
+    fn edges() -> (Vec<[f64; 2]>, Vec<[f64; 2]>) {
+        let rows = [2.0, 3.0, 4.0, 5.0, 7.0, 8.0, 9.0, 10.0];
+        (
+            rows.iter().map(|&y| [7.6, y]).collect(),
+            rows.iter().map(|&y| [11.4, y]).collect(),
+        )
+    }
+
+    /// Two islands one raster row apart (row 6 stable) stay two closed paths, neither
+    /// crossing row 6; with row 6 unstable (one island) the same traced points give one
+    /// closed path.
+    #[test]
+    fn two_islands_one_cell_apart_stay_two_closed_paths() {
+        let (l, r) = edges();
+        let two = raster(&[(8..12, 2..6), (8..12, 7..11)]);
+        let closed = |a: &Row, b: &Row| raster_closed_between(&two, a, b);
+        let paths = tongue_paths(&l, &r, None, 19.0, &closed);
+        assert_eq!(paths.len(), 2, "{paths:?}");
+        for p in &paths {
+            assert_eq!(p.first(), p.last(), "closed: {p:?}");
+            let (lo, hi) = p
+                .iter()
+                .fold((f64::MAX, f64::MIN), |(a, b), q| (a.min(q.1), b.max(q.1)));
+            assert!(hi < 6.0 || lo > 6.0, "path crosses the stable row 6: {p:?}");
+        }
+        let one = raster(&[(8..12, 2..11)]);
+        let closed = |a: &Row, b: &Row| raster_closed_between(&one, a, b);
+        let paths = tongue_paths(&l, &r, None, 19.0, &closed);
+        assert_eq!(paths.len(), 1);
+        // Ends at row 10, short of the map edge (19): closed there too.
+        assert_eq!(paths[0].first(), paths[0].last());
+    }
+
+    /// A tongue open to the map edge with its tip inside: one path from the outer left point
+    /// through the tip to the outer right point, not closed across the edge.
+    #[test]
+    fn open_tongue_is_one_path_through_its_tip() {
+        let l: Vec<[f64; 2]> = (1..=19)
+            .map(|j| [10.0 - 0.2 * j as f64, j as f64])
+            .collect();
+        let r: Vec<[f64; 2]> = (1..=19)
+            .map(|j| [10.0 + 0.2 * j as f64, j as f64])
+            .collect();
+        let never = |_: &Row, _: &Row| false;
+        let paths = tongue_paths(&l, &r, Some([10.0, 0.0]), 19.0, &never);
+        assert_eq!(paths.len(), 1);
+        let p = &paths[0];
+        assert_eq!(p.len(), 39);
+        assert_eq!(p[19], (10.0, 0.0));
+        assert_eq!(p[0], l[18].into());
+        assert_eq!(p[38], r[18].into());
+    }
+
+    #[test]
+    fn axis_symbols() {
+        assert_eq!(axis_symbol("mesh phase γ (mesh cycles)"), "γ");
+        assert_eq!(axis_symbol("worm stiffness k_w (N m/rad)"), "k_w");
+        assert_eq!(axis_symbol("κ (stiffness variation, both meshes)"), "κ");
     }
 }
