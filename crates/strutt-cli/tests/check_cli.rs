@@ -50,6 +50,36 @@ fn check_case(file: &str) {
     for f in ["check.json", "check.md", "check_frc.png", "check_frc.svg"] {
         assert!(out.join(f).exists(), "{file}: {f} missing");
     }
+    table_renders(
+        &std::fs::read_to_string(out.join("check.md")).unwrap(),
+        file,
+    );
+}
+
+/// check.md is one Markdown table: every row has the header's 7 cells when split at the
+/// unescaped `|` only (GFM), and the notes' |x| bars are kept as `\|`, not turned into `/`.
+fn table_renders(md: &str, file: &str) {
+    let rows: Vec<&str> = md.lines().filter(|l| l.starts_with('|')).collect();
+    assert!(rows.len() >= 12, "{file}: table rows {}", rows.len());
+    for l in &rows {
+        let mut cells = 0;
+        let mut prev = ' ';
+        for c in l.chars() {
+            if c == '|' && prev != '\\' {
+                cells += 1;
+            }
+            prev = c;
+        }
+        assert_eq!(cells, 8, "{file}: row `{l}` does not have 7 cells");
+    }
+    assert!(
+        md.contains("ln\\|y(jT)\\|"),
+        "{file}: |y(jT)| not escaped:\n{md}"
+    );
+    assert!(
+        !md.contains("ln/y(jT)/"),
+        "{file}: bars turned into slashes"
+    );
 }
 
 #[test]

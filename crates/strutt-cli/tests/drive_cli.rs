@@ -314,15 +314,19 @@ fn drive_map_bad_axis_writes_nothing() {
     }
 }
 
+/// The shipped drive's report is written in full, and since its pre-load margin check fails
+/// at 160 rpm (as `strutt margin` says) the run exits 1 after writing, says so on stderr and
+/// in the summary at the top; numbers in the text have 4 significant figures and the clear
+/// mesh phases are given as intervals, not as a list of the 100 grid phases.
 #[test]
 fn drive_report_is_written() {
     let d = tmpdir("report");
     let out = run(&["report", CASE, "--out", d.to_str().unwrap(), "--json"]);
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("MARGIN CHECK FAILED (factor 1.2)") && err.contains("160.0 rpm"),
+        "{err}"
     );
     for f in [
         "report.md",
@@ -334,9 +338,42 @@ fn drive_report_is_written() {
         assert!(d.join(f).exists(), "{f}");
     }
     let md = std::fs::read_to_string(d.join("report.md")).unwrap();
-    assert!(md.contains("Modes at mean stiffness") && md.contains("128.29"));
+    assert!(md.contains("Modes at mean stiffness") && md.contains("| 128.3 |"));
+    let summary = md.lines().find(|l| l.starts_with("**Summary.**")).unwrap();
+    assert!(summary.contains("MARGIN CHECK FAILED"), "{summary}");
+    // Intervals of the 0.01 grid, not the list "γ ∈ {0.00, 0.01, …, 0.99}".
+    assert!(md.contains("γ ∈ [0.00, 0.99]"), "{md}");
+    assert!(!md.contains("0.01, 0.02"), "{md}");
+    // Readable verdict and 4 significant figures, no debug words or 7-digit mantissas.
+    assert!(md.contains("the drive is stable: ρ = 0.7817 < 1"), "{md}");
+    assert!(
+        !md.contains("instability none") && !md.contains("e3 N"),
+        "{md}"
+    );
+    assert!(
+        md.contains("F_A = 2402 N") && md.contains("0.03255 / 0.03255 kg m²"),
+        "{md}"
+    );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["modes"].as_array().unwrap().len(), 3);
+    assert_eq!(v["failed_checks"].as_array().unwrap().len(), 1);
+    assert_eq!(v["preload"]["check"]["pass"], false);
+    // With the case's pre-load raised to 110 N m the margin check passes: exit 0.
+    let p = variant(
+        "report110",
+        "preload_torque = 100.0",
+        "preload_torque = 110.0",
+    );
+    let d2 = tmpdir("report110");
+    let out = run(&["report", p.to_str().unwrap(), "--out", d2.to_str().unwrap()]);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let md = std::fs::read_to_string(d2.join("report.md")).unwrap();
+    assert!(md.contains("margin check (factor 1.2) passes"), "{md}");
 }
 
 fn map_args<'a>(dir: &'a std::path::Path, extra: &[&'a str]) -> Vec<&'a str> {

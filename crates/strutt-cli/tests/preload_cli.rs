@@ -199,9 +199,10 @@ fn report_preload_section_agrees_with_margin_and_reverse() {
     // (same 200 speeds over [margin] rpm_range, same factor) and `strutt reverse`.
     let d = tmp("report");
     let out = run(&["report", CASE, "--out", d.to_str().unwrap()]);
+    // The margin check fails at 160 rpm: the report is written and the run exits 1.
     assert_eq!(
         out.status.code(),
-        Some(0),
+        Some(1),
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );

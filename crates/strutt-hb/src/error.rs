@@ -44,6 +44,19 @@ pub enum HbError {
         /// Last residual norm (∞-norm).
         residual: f64,
     },
+    /// Newton's method on the shooting equations of the exact piecewise flow (rectangular
+    /// mesh, dead zone: closed-form pieces between switching instants) did not converge.
+    #[error(
+        "shooting on the exact piecewise flow did not converge at Ω = {omega}: Newton on y(T) = y(0) stopped after {iterations} iterations (residual {residual:.3e})"
+    )]
+    ShootingFailed {
+        /// Ω of the point.
+        omega: f64,
+        /// Iterations spent.
+        iterations: usize,
+        /// Last residual norm (∞-norm).
+        residual: f64,
+    },
     /// The automatic choice of H did not reach the tolerance within the allowed maximum.
     #[error(
         "the harmonic truncation error {error:.3e} at Ω = {omega} is above the tolerance {tolerance:.1e} even with H = {harmonics} (the allowed maximum); give H explicitly with `--harmonics H` (case file: `[frc] harmonics = H`), up to 400"

@@ -603,9 +603,8 @@ impl PiecewiseMesh {
         if norm(&r) <= opts.tolerance * scale {
             return Ok(opts.max_iterations);
         }
-        Err(HbError::NewtonFailed {
+        Err(HbError::ShootingFailed {
             omega,
-            harmonics: 0,
             iterations: opts.max_iterations,
             residual: norm(&r),
         })

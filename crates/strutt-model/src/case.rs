@@ -14,6 +14,7 @@ use crate::stiffness::MeshStiffness;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
+mod locate;
 pub mod studies;
 pub use studies::*;
 
@@ -395,9 +396,10 @@ fn check_conversion(c: &crate::Conversion) -> Result<(), ModelError> {
 }
 
 impl CaseFile {
-    /// Parse TOML; the error names the key and the line.
+    /// Parse TOML; the error names the key and its line and column (a value checked after
+    /// parsing is located at its key, a duplicate key is named with both lines).
     pub fn from_toml(text: &str) -> Result<CaseFile, String> {
-        toml::from_str(text).map_err(|e| e.to_string().trim_end().to_string())
+        toml::from_str(text).map_err(|e| locate::toml_error(text, &e))
     }
     /// Parse JSON; the error names the key and the line.
     pub fn from_json(text: &str) -> Result<CaseFile, String> {

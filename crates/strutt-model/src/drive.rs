@@ -203,11 +203,11 @@ impl Statics {
             ContactState::BackFlank => "on its BACK flank",
         };
         let mut s = format!(
-            "at rest mesh A is {} (F_A = {:.6e} N), mesh B is {} (F_B = {:.6e} N)",
+            "at rest mesh A is {} (F_A = {} N), mesh B is {} (F_B = {} N)",
             w(self.state[0]),
-            self.force[0],
+            crate::view::sig4(self.force[0]),
             w(self.state[1]),
-            self.force[1]
+            crate::view::sig4(self.force[1])
         );
         if !self.both_in_contact() {
             s.push_str(

@@ -262,10 +262,21 @@ impl TryFrom<GearInput> for GearData {
                     k_max.is_some() || k_min.is_some(),
                 ];
                 if given.iter().filter(|&&b| b).count() != 1 {
+                    let names: Vec<&str> = ["stiffness_ratio", "variation_pp", "k_max/k_min"]
+                        .iter()
+                        .zip(given)
+                        .filter(|(_, g)| *g)
+                        .map(|(n, _)| *n)
+                        .collect();
                     return Err(ModelError::OutOfRange {
                         field: f.into(),
-                        value: "a rectangular stiffness".into(),
-                        allowed: "given by exactly one of stiffness_ratio, variation_pp (%), or k_max with k_min (N/m)".into(),
+                        value: if names.is_empty() {
+                            "none of them".into()
+                        } else {
+                            format!("{} (both given)", names.join(" and "))
+                        },
+                        allowed: "one of stiffness_ratio, variation_pp (%), k_max with k_min (N/m)"
+                            .into(),
                     });
                 }
                 let r = if let Some(r) = stiffness_ratio {

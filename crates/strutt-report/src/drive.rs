@@ -16,6 +16,15 @@ use strutt_floquet::{DriveFloquetResult, FloquetOptions, analyze_drive};
 use strutt_map::drive::{DriveBoundary, DriveMapSpec, DriveY, clear_phases, drive_map};
 use strutt_model::DriveCase;
 use strutt_model::drive::{Mode, Resonance, Statics};
+use strutt_model::view::sig4;
+
+/// A value the case gave (a speed range, a torque, a factor, a phase), as written when that
+/// is short ("160", "1.2", "0.03255"), else to 4 significant figures; computed values use
+/// [`sig4`].
+fn given(x: f64) -> String {
+    let d = format!("{x}");
+    if d.len() <= 8 { d } else { sig4(x) }
+}
 use strutt_plot::{Chart, LineChart, LineStyle, Series, XBand};
 
 /// Grid of the report's (speed, γ) map.
@@ -52,6 +61,8 @@ pub struct DriveResults {
     pub boundaries: Vec<DriveBoundary>,
     /// (γ, worst ρ) of the mesh phases whose row is stable over the whole range.
     pub clear_mesh_phases: Vec<(f64, f64)>,
+    /// The case's mesh phase γ (mesh cycles).
+    pub mesh_phase: f64,
     /// Whether the case's γ keeps the range clear.
     pub case_phase_clear: bool,
     /// Largest Liouville residual of the map.
@@ -59,6 +70,9 @@ pub struct DriveResults {
     /// The pre-load section: required pre-load and feasible interval over the operating
     /// range, the margin check, the reversal.
     pub preload: PreloadResults,
+    /// The report's own checks that failed, in words (empty when all pass): the pre-load
+    /// margin check. `strutt report` exits 1 when this is not empty (after writing).
+    pub failed_checks: Vec<String>,
 }
 
 /// Speeds of the report's pre-load curve (default; `[margin] preload_points` overrides).
@@ -113,6 +127,10 @@ pub fn build_drive(case: &DriveCase) -> Result<DriveReport, ReportError> {
     }
     let mut figures = Vec::new();
     let results = drive_section(case, &mut doc, &mut figures)?;
+    // The summary goes first (after the description): verdict, clear phases, checks.
+    let at = usize::from(!case.description.is_empty());
+    doc.blocks
+        .insert(at, crate::doc::Block::Para(summary(&results).join(" ")));
     Ok(DriveReport {
         results,
         figures,
@@ -145,21 +163,21 @@ pub fn drive_section(
     };
     doc.h(2, "Whole drive: two pre-loaded pinions on one bull gear");
     doc.p(format!(
-        "Three inertias (pinions A, B: {:.4e} / {:.4e} kg m², bull gear {:.4e} kg m²), two meshes \
-         (k_m = {:.3e} N/m) with mesh phase γ = {}, two worm stages (k_w = {:.3e} N m/rad), pre-load \
-         {} N m per pinion (F_pre = {:.1} N), load {} N m. Statics at mean stiffness: {}. Mesh B \
-         lets go at a load of {:.1} N m.",
-        model.inertia[0],
-        model.inertia[1],
-        model.inertia[2],
-        model.meshes[0].as_ref().map_or(0.0, |m| m.stiffness_mean),
-        model.mesh_phase,
-        model.worm_stiffness,
-        model.preload_torque,
-        case.statics.preload_force,
-        model.load_torque,
+        "Three inertias (pinions A, B: {} / {} kg m², bull gear {} kg m²), two meshes \
+         (k_m = {} N/m) with mesh phase γ = {}, two worm stages (k_w = {} N m/rad), pre-load \
+         {} N m per pinion (F_pre = {} N), load {} N m. Statics at mean stiffness: {}. Mesh B \
+         lets go at a load of {} N m.",
+        given(model.inertia[0]),
+        given(model.inertia[1]),
+        given(model.inertia[2]),
+        given(model.meshes[0].as_ref().map_or(0.0, |m| m.stiffness_mean)),
+        given(model.mesh_phase),
+        given(model.worm_stiffness),
+        given(model.preload_torque),
+        sig4(case.statics.preload_force),
+        given(model.load_torque),
         case.statics.describe(),
-        case.statics.load_at_b_release
+        sig4(case.statics.load_at_b_release)
     ));
     doc.h(3, "Modes at mean stiffness");
     doc.table(
@@ -180,7 +198,7 @@ pub fn drive_section(
                     .max(f64::MIN_POSITIVE);
                 vec![
                     i.to_string(),
-                    format!("{:.2}", m.frequency_hz),
+                    sig4(m.frequency_hz),
                     m.label.clone(),
                     format!(
                         "{:+.3} : {:+.3}",
@@ -188,10 +206,10 @@ pub fn drive_section(
                         m.mesh_deflection[1] / umax
                     ),
                     format!(
-                        "{:.1} / {:.1} / {:.1}",
-                        100.0 * m.energy_share[0],
-                        100.0 * m.energy_share[1],
-                        100.0 * (m.energy_share[2] + m.energy_share[3])
+                        "{} / {} / {}",
+                        sig4(100.0 * m.energy_share[0]),
+                        sig4(100.0 * m.energy_share[1]),
+                        sig4(100.0 * (m.energy_share[2] + m.energy_share[3]))
                     ),
                 ]
             })
@@ -201,9 +219,9 @@ pub fn drive_section(
     res.retain(|r| r.rpm >= rpm_range[0] && r.rpm <= rpm_range[1]);
     res.sort_by(|a, b| a.rpm.total_cmp(&b.rpm));
     doc.p(format!(
-        "Resonance speeds (orders ≤ {RESONANCE_ORDERS}) inside the operating range {:.1}–{:.1} rpm{}: {}.",
-        rpm_range[0],
-        rpm_range[1],
+        "Resonance speeds (orders ≤ {RESONANCE_ORDERS}) inside the operating range {}–{} rpm{}: {}.",
+        given(rpm_range[0]),
+        given(rpm_range[1]),
         if from_case { "" } else { " (case speed × 0.5–1.5; no [margin] rpm_range)" },
         if res.is_empty() {
             "none".to_string()
@@ -218,10 +236,10 @@ pub fn drive_section(
                     let modes: Vec<String> = r.modes.iter().map(|m| m.to_string()).collect();
                     let s = if r.modes.len() > 1 { "s" } else { "" };
                     format!(
-                        "{kind}, order {} of mode{s} {} at {:.1} rpm",
+                        "{kind}, order {} of mode{s} {} at {} rpm",
                         r.order,
                         modes.join(" + "),
-                        r.rpm
+                        sig4(r.rpm)
                     )
                 })
                 .collect::<Vec<_>>()
@@ -243,22 +261,7 @@ pub fn drive_section(
             let sys = model.system(s.omega_from_rpm(n), engaged);
             let r = analyze_drive(&sys, &omegas, &opts)
                 .map_err(|e| ReportError::Numerical(format!("drive Floquet at {n} rpm: {e}")))?;
-            doc.p(format!(
-                "At {n} rpm and γ = {}: ρ = {:.6} ({}, instability {}), Liouville residual {:.1e}.",
-                model.mesh_phase,
-                r.spectral_radius,
-                match r.verdict {
-                    strutt_floquet::Verdict::Stable => "stable",
-                    strutt_floquet::Verdict::Marginal => "marginal",
-                    strutt_floquet::Verdict::Unstable => "unstable",
-                },
-                r.instability.map_or("none", |i| match i {
-                    strutt_floquet::DriveInstability::Flip => "flip",
-                    strutt_floquet::DriveInstability::Divergence => "divergence",
-                    strutt_floquet::DriveInstability::NeimarkSacker => "Neimark–Sacker",
-                }),
-                r.liouville_residual
-            ));
+            doc.p(operating_sentence(n, model.mesh_phase, &r));
             Some(r)
         }
         None => None,
@@ -315,32 +318,33 @@ pub fn drive_section(
             model.mesh_phase
         ),
     );
+    let clear_gammas: Vec<f64> = clear.iter().map(|(g, _)| *g).collect();
     doc.p(format!(
-        "{} of {} mesh phases keep {:.1}–{:.1} rpm free of parametric instability{}; the case's γ = {} {}. \
-         {} boundaries traced; largest Liouville residual {:.1e}.",
+        "{} of {} mesh phases (grid step {}) keep {}–{} rpm free of parametric instability{}; \
+         the case's γ = {} {}. {} boundaries traced; largest Liouville residual {}.",
         clear.len(),
         map.y.len(),
-        rpm_range[0],
-        rpm_range[1],
+        given(1.0 / MAP_PHASES as f64),
+        given(rpm_range[0]),
+        given(rpm_range[1]),
         if clear.is_empty() {
             String::new()
         } else {
-            format!(
-                " (γ ∈ {{{}}})",
-                clear
-                    .iter()
-                    .map(|(g, _)| format!("{g:.2}"))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            )
+            format!(": {}", phase_intervals(&clear_gammas, &map.y))
         },
-        model.mesh_phase,
+        given(model.mesh_phase),
         if case_clear { "does" } else { "does NOT" },
         map.boundaries.len(),
-        map.liouville_residual_max
+        sig4(map.liouville_residual_max)
     ));
     let preload = preload_section(case, rpm_range, doc, figures)?;
+    let failed_checks = if preload.check.pass {
+        vec![]
+    } else {
+        vec![margin_failure(&preload)]
+    };
     Ok(DriveResults {
+        failed_checks,
         preload,
         case: case.name.clone(),
         statics: case.statics.clone(),
@@ -352,9 +356,173 @@ pub fn drive_section(
         operating_point,
         boundaries: map.boundaries.clone(),
         clear_mesh_phases: clear,
+        mesh_phase: model.mesh_phase,
         case_phase_clear: case_clear,
         liouville_residual_max: map.liouville_residual_max,
     })
+}
+
+/// The report's summary, one sentence each: the verdict at the operating point, the mesh
+/// phases that keep the range clear, the pre-load margin check (a failure in capitals with
+/// where it fails, and that `strutt report` exits 1).
+pub fn summary(r: &DriveResults) -> Vec<String> {
+    let mut out = vec!["**Summary.**".to_string()];
+    if let Some(op) = &r.operating_point {
+        let word = match op.verdict {
+            strutt_floquet::Verdict::Stable => "stable",
+            strutt_floquet::Verdict::Marginal => "marginal",
+            strutt_floquet::Verdict::Unstable => "UNSTABLE",
+        };
+        out.push(format!(
+            "At the operating point the drive is {word} (ρ = {}).",
+            sig4(op.spectral_radius)
+        ));
+    }
+    out.push(format!(
+        "{} of {} mesh phases keep {}–{} rpm free of parametric instability; the case's mesh \
+         phase γ = {} {}.",
+        r.clear_mesh_phases.len(),
+        MAP_PHASES,
+        given(r.rpm_range[0]),
+        given(r.rpm_range[1]),
+        given(r.mesh_phase),
+        if r.case_phase_clear {
+            "does"
+        } else {
+            "does NOT"
+        }
+    ));
+    if r.failed_checks.is_empty() {
+        out.push(format!(
+            "The pre-load margin check (factor {}) passes at every speed.",
+            given(r.preload.factor)
+        ));
+    } else {
+        for f in &r.failed_checks {
+            out.push(format!("{f}; `strutt report` exits 1."));
+        }
+    }
+    out
+}
+
+/// The failed margin check in one sentence: where it fails and by how much.
+fn margin_failure(p: &PreloadResults) -> String {
+    let c = &p.check;
+    let mut parts: Vec<String> = c
+        .shortfalls
+        .iter()
+        .map(|f| {
+            let what = match f.kind {
+                strutt_sim::drive_forced::FailKind::Short => {
+                    format!("short by up to {} N m", sig4(f.worst_shortfall))
+                }
+                strutt_sim::drive_forced::FailKind::Excess => format!(
+                    "above the feasible interval by up to {} N m",
+                    sig4(f.worst_shortfall)
+                ),
+                strutt_sim::drive_forced::FailKind::NoFeasible => {
+                    "no pre-load keeps both meshes closed".into()
+                }
+            };
+            format!("{} ({what})", rpm_span(f.rpm_from, f.rpm_to))
+        })
+        .collect();
+    parts.extend(c.unstable.iter().map(|u| {
+        format!(
+            "{} (linear orbit unstable, ρ up to {})",
+            rpm_span(u.rpm_from, u.rpm_to),
+            sig4(u.max_spectral_radius)
+        )
+    }));
+    format!(
+        "MARGIN CHECK FAILED (factor {}): the case's pre-load {} N m fails at {}",
+        given(p.factor),
+        given(c.case_preload),
+        parts.join("; ")
+    )
+}
+
+/// The Floquet verdict at the operating point in words: "At 60 rpm and γ = 0 the drive is
+/// stable: ρ = 0.7817 < 1 (…)", the instability named when there is one.
+pub fn operating_sentence(rpm: f64, gamma: f64, r: &DriveFloquetResult) -> String {
+    let rho = sig4(r.spectral_radius);
+    let verdict = match r.verdict {
+        strutt_floquet::Verdict::Stable => {
+            format!("stable: ρ = {rho} < 1, every perturbation decays")
+        }
+        strutt_floquet::Verdict::Marginal => {
+            format!("marginal: ρ = {rho}, equal to 1 within its error estimate")
+        }
+        strutt_floquet::Verdict::Unstable => format!(
+            "UNSTABLE: ρ = {rho} > 1, {}",
+            match r.instability {
+                Some(strutt_floquet::DriveInstability::Flip) => {
+                    "a flip instability (a multiplier through −1: period-2T growth)"
+                }
+                Some(strutt_floquet::DriveInstability::Divergence) => {
+                    "a divergence (a multiplier through +1: period-T growth)"
+                }
+                Some(strutt_floquet::DriveInstability::NeimarkSacker) => {
+                    "a Neimark–Sacker instability (a complex pair leaves the unit circle: quasi-periodic growth)"
+                }
+                None => "parametric growth",
+            }
+        ),
+    };
+    format!(
+        "At {} rpm and γ = {} the drive is {verdict} (Liouville check det Φ = exp ∫ tr A: residual {}).",
+        given(rpm),
+        given(gamma),
+        sig4(r.liouville_residual)
+    )
+}
+
+/// The mesh phases `clear` (a subset of the grid `grid`, both ascending) as intervals of
+/// consecutive grid phases: "γ ∈ [0.00, 0.99]", "γ ∈ [0.00, 0.12] ∪ [0.40, 0.99]", a
+/// lone phase as "γ = 0.40". Decimals as the grid step needs (0.01 → 2).
+pub fn phase_intervals(clear: &[f64], grid: &[f64]) -> String {
+    let step = if grid.len() > 1 {
+        (grid[grid.len() - 1] - grid[0]) / (grid.len() - 1) as f64
+    } else {
+        1.0
+    };
+    let decimals = (-step.abs().max(1e-12).log10()).ceil().clamp(0.0, 12.0) as usize;
+    let f = |g: f64| format!("{g:.decimals$}");
+    let index = |g: f64| grid.iter().position(|&y| y == g);
+    let mut runs: Vec<(f64, f64)> = Vec::new();
+    let mut last: Option<usize> = None;
+    for &g in clear {
+        let i = index(g);
+        match (runs.last_mut(), last, i) {
+            (Some(r), Some(l), Some(i)) if i == l + 1 => r.1 = g,
+            _ => runs.push((g, g)),
+        }
+        last = i;
+    }
+    let parts: Vec<String> = runs
+        .iter()
+        .map(|&(a, b)| {
+            if a == b {
+                format!("{{{}}}", f(a))
+            } else {
+                format!("[{}, {}]", f(a), f(b))
+            }
+        })
+        .collect();
+    if runs.len() == 1 && runs[0].0 == runs[0].1 {
+        format!("γ = {}", f(runs[0].0))
+    } else {
+        format!("γ ∈ {}", parts.join(" ∪ "))
+    }
+}
+
+/// "160.0 rpm" for a single speed, "150.0–160.0 rpm" for a range (4 significant figures).
+fn rpm_span(a: f64, b: f64) -> String {
+    if a == b {
+        format!("{} rpm", sig4(a))
+    } else {
+        format!("{}–{} rpm", sig4(a), sig4(b))
+    }
 }
 
 /// Campbell diagram: mode frequencies against pinion speed with the excitation orders.
@@ -366,7 +534,7 @@ fn campbell(case: &DriveCase, modes: &[Mode], range: [f64; 2]) -> LineChart {
         .iter()
         .enumerate()
         .map(|(i, m)| Series {
-            name: format!("mode {i}: {:.1} Hz ({})", m.frequency_hz, m.label),
+            name: format!("mode {i}: {} Hz ({})", sig4(m.frequency_hz), m.label),
             points: vec![(0.0, m.frequency_hz), (top_rpm, m.frequency_hz)],
             style: LineStyle::Solid,
             color: Some(i),
@@ -440,15 +608,15 @@ fn preload_section(
          F_c(t) = F_c⁰(t) + T_pre s_c(t), so the pre-loads that keep both meshes closed over a \
          mesh period form an interval: at least max over {{s_c > 0}} of −F_c⁰/s_c (the required \
          pre-load) and, where the response to the pre-load turns negative (near a resonance), at \
-         most min over {{s_c < 0}} of −F_c⁰/s_c. Method: {}. Static limit without STE: {:.3} N m; \
-         largest required over {:.1}–{:.1} rpm: {:.3} N m at {:.1} rpm; case pre-load {:.3} N m.",
+         most min over {{s_c < 0}} of −F_c⁰/s_c. Method: {}. Static limit without STE: {} N m; \
+         largest required over {}–{} rpm: {} N m at {} rpm; case pre-load {} N m.",
         check.method,
-        check.static_required,
-        rpm_range[0],
-        rpm_range[1],
-        check.max_required,
-        check.max_required_rpm,
-        check.case_preload
+        sig4(check.static_required),
+        given(rpm_range[0]),
+        given(rpm_range[1]),
+        sig4(check.max_required),
+        sig4(check.max_required_rpm),
+        given(check.case_preload)
     ));
     // Chart: required and upper end against rpm, the case line, failing runs shaded.
     let pts = |f: &dyn Fn(&strutt_sim::drive_forced::RequiredPreload) -> Option<f64>| {
@@ -478,7 +646,7 @@ fn preload_section(
             color: Some(0),
         },
         Series {
-            name: format!("case pre-load {:.3} N m", check.case_preload),
+            name: format!("case pre-load {} N m", given(check.case_preload)),
             points: vec![
                 (rpm_range[0], check.case_preload),
                 (rpm_range[1], check.case_preload),
@@ -527,13 +695,13 @@ fn preload_section(
         doc.p(format!(
             "Margin check PASSES: the case's pre-load exceeds {factor} × the required pre-load \
              (and stays below the upper end / {factor} where there is one) at every speed; the \
-             smallest case/required ratio is {:.4}.",
-            check.min_ratio
+             smallest case/required ratio is {}.",
+            sig4(check.min_ratio)
         ));
     } else {
         doc.p(format!(
             "Margin check FAILS (factor {factor}) at {} speed range(s):",
-            check.shortfalls.len()
+            check.shortfalls.len() + check.unstable.len()
         ));
         doc.list(
             check
@@ -542,21 +710,21 @@ fn preload_section(
                 .map(|f| {
                     let why = match f.kind {
                         FailKind::Short => format!(
-                            "short by up to {:.3} N m at {:.1} rpm ({factor} × required = {:.3} N m there)",
-                            f.worst_shortfall,
-                            f.worst_rpm,
-                            f.worst_shortfall + check.case_preload
+                            "short by up to {} N m at {} rpm ({factor} × required = {} N m there)",
+                            sig4(f.worst_shortfall),
+                            sig4(f.worst_rpm),
+                            sig4(f.worst_shortfall + check.case_preload)
                         ),
                         FailKind::Excess => format!(
-                            "above the feasible interval's upper end / {factor} by up to {:.3} N m at {:.1} rpm",
-                            f.worst_shortfall, f.worst_rpm
+                            "above the feasible interval's upper end / {factor} by up to {} N m at {} rpm",
+                            sig4(f.worst_shortfall),
+                            sig4(f.worst_rpm)
                         ),
                         FailKind::NoFeasible => "no pre-load keeps both meshes closed".into(),
                     };
                     format!(
-                        "{:.1}–{:.1} rpm: {why}{}",
-                        f.rpm_from,
-                        f.rpm_to,
+                        "{}: {why}{}",
+                        rpm_span(f.rpm_from, f.rpm_to),
                         if f.no_feasible > 0 {
                             format!(" ({} speeds with no feasible pre-load)", f.no_feasible)
                         } else {
@@ -564,6 +732,15 @@ fn preload_section(
                         }
                     )
                 })
+                .chain(check.unstable.iter().map(|u| {
+                    format!(
+                        "{}: the both-closed linear orbit is unstable (ρ up to {} at {} rpm: {}); the required pre-load is not claimed there",
+                        rpm_span(u.rpm_from, u.rpm_to),
+                        sig4(u.max_spectral_radius),
+                        sig4(u.worst_rpm),
+                        u.reason
+                    )
+                }))
                 .collect(),
         );
     }
@@ -602,9 +779,13 @@ fn preload_section(
             ));
         }
         doc.p(format!(
-            "Reversal at {speed} rpm (load {} → −{} N m over {} s, speed through zero over {} s): \
+            "Reversal at {} rpm (load {} → −{} N m over {} s, speed through zero over {} s): \
              lost motion of the bull gear, the elastic windup of the two chains alone for comparison.",
-            model.load_torque, model.load_torque, opts.load_ramp, opts.speed_ramp
+            given(speed),
+            given(model.load_torque),
+            given(model.load_torque),
+            given(opts.load_ramp),
+            given(opts.speed_ramp)
         ));
         doc.table(
             &[
@@ -618,17 +799,17 @@ fn preload_section(
                 .map(|l| {
                     vec![
                         l.label.clone(),
-                        format!("{:.3}", l.preload_torque),
-                        format!("{:.3}", l.lost_motion_arcsec),
-                        format!("{:.3}", l.elastic_windup_arcsec),
+                        given(l.preload_torque),
+                        sig4(l.lost_motion_arcsec),
+                        sig4(l.elastic_windup_arcsec),
                     ]
                 })
                 .collect(),
         );
         if let (Some(d), Some(sp)) = (reversal.first(), reversal.last()) {
             doc.p(format!(
-                "The pre-load buys {:.2}″ of lost motion against a single pinion with the same backlash.",
-                sp.lost_motion_arcsec - d.lost_motion_arcsec
+                "The pre-load buys {}″ of lost motion against a single pinion with the same backlash.",
+                sig4(sp.lost_motion_arcsec - d.lost_motion_arcsec)
             ));
         }
     }

@@ -411,7 +411,7 @@ fn orbit_from_map(
         mean: pm.mean,
         rms: pm.rms,
         amplitude: 0.5 * (pm.max - pm.min),
-        contact: contact_state(params.backlash, pm.min, pm.work.crossings),
+        contact: contact_state(params.backlash, pm.min),
         stable: fr.verdict == Verdict::Stable,
         multipliers: fr.multipliers.clone(),
         spectral_radius: fr.spectral_radius,

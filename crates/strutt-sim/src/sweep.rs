@@ -466,7 +466,6 @@ pub fn steady_state(params: &Params, y0: [f64; 2], opts: &PointOptions) -> Stead
     let mut ext = Extent::EMPTY;
     ext.push(&y);
     let (mut sum, mut sum2, mut count) = (0.0f64, 0.0f64, 0usize);
-    let mut record_crossings = 0;
     let mut recorded = 0;
     let (mut fmin, mut fmax, mut fsum, mut fsep) =
         (f64::INFINITY, f64::NEG_INFINITY, 0.0f64, 0usize);
@@ -490,7 +489,6 @@ pub fn steady_state(params: &Params, y0: [f64; 2], opts: &PointOptions) -> Stead
                     }
                 }
             });
-            record_crossings += st.crossings;
             add(&mut work, st);
             recorded += 1;
             poincare.push(y);
@@ -503,7 +501,7 @@ pub fn steady_state(params: &Params, y0: [f64; 2], opts: &PointOptions) -> Stead
         let n = count.max(1) as f64;
         let mean_d = sum / n;
         let var = (sum2 / n - mean_d * mean_d).max(0.0);
-        let contact = contact_state(b, ext.lo[0], record_crossings);
+        let contact = contact_state(b, ext.lo[0]);
         let periodicity = if outcome == PointOutcome::Diverged {
             Periodicity::NotPeriodic {
                 residual: f64::INFINITY,
@@ -576,13 +574,18 @@ pub fn static_state(params: &Params) -> [f64; 2] {
     [f + b, 0.0]
 }
 
-/// Contact state from the smallest x of a record and the kink crossings located in it.
-pub fn contact_state(backlash: f64, min_x: f64, crossings: u64) -> ContactState {
+/// Contact state from the smallest x over the RK4 grid of a record: the same samples that
+/// give the separation fraction (|x| ≤ b), so a point is labelled single-sided exactly when
+/// its separation fraction is > 0. (The RK4 crossing counter is not used: it also counts the
+/// stiffness jumps of a rectangular mesh, which made every backlash point of a spur mesh
+/// "single sided" with a separation fraction of 0; a separation shorter than one RK4 step is
+/// below the grid's resolution and not reported.)
+pub fn contact_state(backlash: f64, min_x: f64) -> ContactState {
     if backlash == 0.0 {
         ContactState::NoImpact
     } else if min_x < -backlash {
         ContactState::DoubleSided
-    } else if min_x <= backlash || crossings > 0 {
+    } else if min_x <= backlash {
         ContactState::SingleSided
     } else {
         ContactState::NoImpact

@@ -101,17 +101,20 @@ pub fn markdown(r: &CheckReport) -> String {
         s,
         "| check | value A | value B | difference | tolerance | result | note |\n|---|---:|---:|---:|---:|:---:|---|"
     );
+    // A `|` inside a cell (|x|, |Δx|) is escaped as `\|`, which GitHub-flavoured Markdown
+    // renders as the bar itself without ending the cell.
+    let cell = |c: &str| c.replace('|', "\\|");
     for row in &r.rows {
         let _ = writeln!(
             s,
             "| {} | {} | {} | {} | {} | {} | {} |",
-            row.name,
-            row.value_a.render(sig4),
-            row.value_b.render(sig4),
+            cell(&row.name),
+            cell(&row.value_a.render(sig4)),
+            cell(&row.value_b.render(sig4)),
             sig4(row.difference),
             sig4(row.tolerance),
             if row.pass { "pass" } else { "**FAIL**" },
-            row.note.replace('|', "/")
+            cell(&row.note)
         );
     }
     let _ = writeln!(s, "\n{} passed, {} failed.", r.passed, r.failed);

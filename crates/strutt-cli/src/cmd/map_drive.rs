@@ -464,14 +464,19 @@ pub fn finish(prep: &DrivePrepared, a: &DriveMapArgs, map: DriveMap) -> Result<u
             println!("the map's speeds do not cover the operating range: no mesh-phase verdict");
         }
         if let Some(c) = &file.clear_mesh_phases {
-            let list: Vec<String> = c.iter().map(|(g, _)| format!("{g:.3}")).collect();
+            let gammas: Vec<f64> = c.iter().map(|(g, _)| *g).collect();
             println!(
                 "mesh phases keeping the range {} clear: {}",
                 range.map_or("(whole grid)".to_string(), |[x, y]| format!("{x}–{y} rpm")),
-                if list.is_empty() {
+                if gammas.is_empty() {
                     "none".into()
                 } else {
-                    list.join(", ")
+                    format!(
+                        "{} of {} grid phases, {}",
+                        gammas.len(),
+                        map.y.len(),
+                        strutt_report::drive::phase_intervals(&gammas, &map.y)
+                    )
                 }
             );
         }

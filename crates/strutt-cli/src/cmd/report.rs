@@ -17,8 +17,12 @@ use strutt_report::ReportError;
 /// failed cross-checks and anything that could not be computed. Every table of the report
 /// is also written as CSV: DIR/tables/NN_<section>.csv. Default DIR: reports/out/<case name>/.
 ///
-/// Exit codes: 0 the report is written and every cross-check row passes; 1 the report is
-/// written but a cross-check failed (its summary says which); 2 bad input (nothing written);
+/// A `[drive]` case gets the whole-drive report instead (statics, modes, Campbell, the
+/// (speed, mesh phase) map, the pre-load section with its margin check, the reversal).
+///
+/// Exit codes: 0 the report is written and every cross-check row passes (a drive: its
+/// pre-load margin check passes); 1 the report is written but a cross-check (a drive: the
+/// margin check) failed — its summary and stderr say which; 2 bad input (nothing written);
 /// 3 a numerical or I/O failure.
 #[derive(Debug, clap::Args)]
 pub struct Args {

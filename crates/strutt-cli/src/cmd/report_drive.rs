@@ -39,6 +39,16 @@ pub fn run(case: DriveCase, out: Option<PathBuf>, json: bool) -> Result<u8, CliE
     write_atomic(&out.join("results.json"), text.as_bytes())?;
     write_atomic(&out.join("report.md"), report.doc.markdown().as_bytes())?;
     write_atomic(&out.join("index.html"), report.doc.html().as_bytes())?;
+    // A failed check of the report's own (the pre-load margin check) makes the run fail
+    // after everything is written, as the single-mesh report does for its cross-checks.
+    let code = if report.results.failed_checks.is_empty() {
+        0
+    } else {
+        1
+    };
+    for f in &report.results.failed_checks {
+        eprintln!("error: {f}; the report is written (its summary says so), exit 1");
+    }
     if json {
         print!("{text}");
     } else {
@@ -51,5 +61,5 @@ pub fn run(case: DriveCase, out: Option<PathBuf>, json: bool) -> Result<u8, CliE
             out.display()
         );
     }
-    Ok(0)
+    Ok(code)
 }
