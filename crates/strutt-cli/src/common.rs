@@ -438,8 +438,34 @@ pub fn default_out_named(name: &str, command: &str) -> PathBuf {
     PathBuf::from("reports/out").join(name).join(command)
 }
 
-/// The physical values of one operating point as text (four significant figures).
-pub fn physical_table(ph: &strutt_model::PhysicalPoint) -> String {
+/// What the DTE x l_c holds besides the vibration: its mean over the period and the static
+/// position x = F̄ + b sign F̄ (the static deflection F_m/k_m plus, with backlash, the
+/// half-width b the teeth travel before they touch), all in µm.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DteParts {
+    /// Mean DTE over the period (µm).
+    pub mean_um: f64,
+    /// Static deflection F_m / k_m = F̄ l_c (µm).
+    pub static_um: f64,
+    /// Backlash half-width b l_c on the loaded side (µm; 0 without backlash).
+    pub backlash_um: f64,
+}
+
+impl DteParts {
+    /// The parts of an orbit whose mean x is `mean_x`.
+    pub fn new(sc: &strutt_model::Scales, params: &strutt_model::Params, mean_x: f64) -> Self {
+        let side = if params.fbar < 0.0 { -1.0 } else { 1.0 };
+        DteParts {
+            mean_um: sc.micrometres(mean_x),
+            static_um: sc.micrometres(params.fbar),
+            backlash_um: sc.micrometres(side * params.backlash),
+        }
+    }
+}
+
+/// The physical values of one operating point as text (four significant figures); the DTE
+/// line says once that the DTE includes the static deflection (and the backlash offset).
+pub fn physical_table(ph: &strutt_model::PhysicalPoint, dte: &DteParts) -> String {
     use strutt_model::view::sig4;
     let mut s = String::from("in physical units\n");
     s += &format!(
@@ -448,11 +474,28 @@ pub fn physical_table(ph: &strutt_model::PhysicalPoint) -> String {
         sig4(ph.mesh_hz)
     );
     s += &format!(
-        "  DTE              {} µm amplitude   (min {} µm, max {} µm)\n",
+        "  DTE              {} µm amplitude about a mean of {} µm   (min {} µm, max {} µm)\n",
         sig4(ph.dte_amplitude_um),
+        sig4(dte.mean_um),
         sig4(ph.dte_min_um),
         sig4(ph.dte_max_um)
     );
+    let at_rest = dte.static_um + dte.backlash_um;
+    s += &if dte.backlash_um != 0.0 {
+        format!(
+            "                   the DTE includes the static deflection F_m/k_m = {} µm and the backlash half-width {} µm (at rest {} µm; dynamic mean shift {} µm)\n",
+            sig4(dte.static_um),
+            sig4(dte.backlash_um),
+            sig4(at_rest),
+            sig4(dte.mean_um - at_rest)
+        )
+    } else {
+        format!(
+            "                   the DTE includes the static deflection F_m/k_m = {} µm (dynamic mean shift {} µm)\n",
+            sig4(dte.static_um),
+            sig4(dte.mean_um - at_rest)
+        )
+    };
     s += &format!(
         "  mesh force       min {} N   mean {} N   max {} N\n",
         sig4(ph.force_min_n),

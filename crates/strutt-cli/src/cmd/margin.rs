@@ -334,7 +334,7 @@ fn run_drive(dc: strutt_model::DriveCase, args: &Args) -> Result<u8, CliError> {
         .filter(|(_, st)| !st.unstable())
         .map(|(p, _)| p)
         .filter(|p| !p.sufficient_exists || p.upper.is_some_and(|u| check.case_preload > u))
-        .map(|p| format!("{:.3}", p.rpm))
+        .map(|p| sig4(p.rpm))
         .collect();
     let code = if !no_pre.is_empty() {
         3
@@ -357,7 +357,7 @@ fn run_drive(dc: strutt_model::DriveCase, args: &Args) -> Result<u8, CliError> {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "case: {}   [drive] pre-load check over {:.3}–{:.3} rpm ({} speeds), factor {}",
+        "case: {}   [drive] pre-load check over {}–{} rpm ({} speeds), factor {}",
         dc.name,
         rpms[0],
         rpms[rpms.len() - 1],
@@ -366,26 +366,29 @@ fn run_drive(dc: strutt_model::DriveCase, args: &Args) -> Result<u8, CliError> {
     );
     let _ = writeln!(
         s,
-        "pre-load   case {:.6} N m; largest required {:.6} N m at {:.3} rpm (× {} = {:.6} N m); static limit {:.6} N m",
+        "pre-load   case {} N m; largest required {} N m at {} rpm (× {} = {} N m); static limit {} N m",
         check.case_preload,
-        check.max_required,
-        check.max_required_rpm,
+        sig4(check.max_required),
+        sig4(check.max_required_rpm),
         factor,
-        factor * check.max_required,
-        check.static_required
+        sig4(factor * check.max_required),
+        sig4(check.static_required)
     );
     if check.pass {
         let _ = writeln!(
             s,
-            "  PASS: case pre-load > {factor} × required at every speed (smallest case/required {:.4})",
-            check.min_ratio
+            "  PASS: case pre-load > {factor} × required at every speed (smallest case/required {})",
+            sig4(check.min_ratio)
         );
     } else {
         for u in &check.unstable {
             let _ = writeln!(
                 s,
-                "  FAIL at {:.3}–{:.3} rpm: the linear periodic orbit is UNSTABLE (worst at {:.3} rpm: {}); the drive does not follow it there and no required pre-load is claimed",
-                u.rpm_from, u.rpm_to, u.worst_rpm, u.reason
+                "  FAIL at {}–{} rpm: the linear periodic orbit is UNSTABLE (worst at {} rpm: {}); the drive does not follow it there and no required pre-load is claimed",
+                sig4(u.rpm_from),
+                sig4(u.rpm_to),
+                sig4(u.worst_rpm),
+                u.reason
             );
         }
         for f in &check.shortfalls {
@@ -397,11 +400,11 @@ fn run_drive(dc: strutt_model::DriveCase, args: &Args) -> Result<u8, CliError> {
             };
             let _ = writeln!(
                 s,
-                "  FAIL at {:.3}–{:.3} rpm: {why}, by up to {:.6} N m (at {:.3} rpm){}",
-                f.rpm_from,
-                f.rpm_to,
-                f.worst_shortfall,
-                f.worst_rpm,
+                "  FAIL at {}–{} rpm: {why}, by up to {} N m (at {} rpm){}",
+                sig4(f.rpm_from),
+                sig4(f.rpm_to),
+                sig4(f.worst_shortfall),
+                sig4(f.worst_rpm),
                 if f.no_feasible > 0 {
                     format!("; {} speeds with no feasible pre-load", f.no_feasible)
                 } else {

@@ -6,6 +6,7 @@ use crate::common::{CliError, to_json, write_atomic};
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
+use strutt_model::view::sig4;
 use strutt_model::{DriveCase, DriveModel};
 use strutt_plot::{Chart, LegendPosition, LineChart, LineStyle, Series, XBand};
 use strutt_sim::drive_forced::{
@@ -42,11 +43,26 @@ Feasible interval: the pre-loads that keep both meshes closed at a speed form an
 Speeds: --rpm A:B:N (pinion rpm, N points, endpoints included), default [margin] rpm_range
   with [margin] preload_points (200) points.
 
+Table (about 20 of the speeds): rpm; required (N m); then per mesh and contact condition the
+  pre-load it needs (N m at each pinion): `A: F ≥ 0` = max_t[−F_A⁰/s_A] (mesh-A force ≥ 0),
+  `A: u ≥ 0` = max_t[−u_A⁰/v_A] (mesh-A deflection ≥ 0), `B: F ≥ 0`, `B: u ≥ 0` likewise (a
+  negative value: that mesh stays closed even with no pre-load); binding (mesh and condition
+  of the largest); case/req = case pre-load / required; feasible ≤ = upper end (N m).
+
+JSON (preload.json) per speed, `points[i]`: rpm; force = [A, B] and deflection = [A, B], the
+  pre-loads (N m) of the F ≥ 0 and u ≥ 0 conditions; force_time = [A, B], the time in the mesh
+  period (s) where the force condition binds; required (N m), binding_mesh (0 = A, 1 = B),
+  binding (force or deflection); sufficient_exists; upper (N m) and upper_binding only
+  where the feasible interval is bounded above. `stability[i]`: spectral_radius ± its
+  error, verdict, instability of the both-closed linear orbit at that speed.
+
 Writes into --out (default reports/out/<case>/preload):
   preload.json     provenance, the required pre-load per speed (per mesh and criterion, the
                    binding one), static limit, case pre-load, speeds where it falls short
-  preload.csv      rpm, required, force_A, force_B, deflection_A, deflection_B, binding,
-                   case_over_required, upper (empty: none), feasible
+  preload.csv      rpm, required_Nm, force_A_Nm, force_B_Nm, deflection_A_Nm,
+                   deflection_B_Nm (the four conditions' pre-loads, as in the table), binding,
+                   case_over_required, upper_Nm (empty: none), feasible, orbit_stable,
+                   spectral_radius
   preload.svg/png  required pre-load vs rpm, the case's pre-load as a line, the static limit
                    dotted, the speeds where the case falls short shaded
 --json prints preload.json. Exit 0; 2 on bad input (nothing written); 3 where no pre-load
@@ -292,6 +308,15 @@ fn csv(c: &PreloadCheck) -> String {
     s
 }
 
+/// What the columns of the table are (printed above it, and in `--help`).
+const COLUMNS: &str = "\
+columns: the pre-load torque T_pre (N m at each pinion) that each contact condition needs at that
+  speed — `A: F ≥ 0` keeps the mesh-A force ≥ 0 all period, `A: u ≥ 0` keeps the mesh-A deflection
+  ≥ 0 (the nonlinear model's contact condition), likewise B (a negative value: the mesh stays closed
+  even with no pre-load); `required` is the largest of the four, `binding` the mesh and condition
+  that gives it; `case/req` the case's pre-load over it; `feasible ≤` the upper end of the
+  feasible pre-load interval (∞: none)";
+
 /// Text table (about 20 rows) and the summary.
 pub fn table(name: &str, c: &PreloadCheck) -> String {
     let mut s = String::new();
@@ -299,9 +324,24 @@ pub fn table(name: &str, c: &PreloadCheck) -> String {
         s,
         "case: {name}   required pre-load against speed (both meshes closed all period)"
     );
+    let _ = writeln!(s, "{COLUMNS}");
     let _ = writeln!(
         s,
-        "   rpm        required (N m)   mesh A F / u        mesh B F / u          binding          case/required  feasible up to (N m)"
+        "{:>9}  {:>9}  {:>9} {:>9}  {:>9} {:>9}  {:<16} {:>9}  {:>10}",
+        "rpm",
+        "required",
+        "A: F ≥ 0",
+        "A: u ≥ 0",
+        "B: F ≥ 0",
+        "B: u ≥ 0",
+        "binding",
+        "case/req",
+        "feasible ≤"
+    );
+    let _ = writeln!(
+        s,
+        "{:>9}  {:>9}  {:>9} {:>9}  {:>9} {:>9}  {:<16} {:>9}  {:>10}",
+        "", "(N m)", "(N m)", "(N m)", "(N m)", "(N m)", "", "", "(N m)"
     );
     let stride = c.points.len().div_ceil(20).max(1);
     for (i, p) in c.points.iter().enumerate() {
@@ -310,23 +350,23 @@ pub fn table(name: &str, c: &PreloadCheck) -> String {
         }
         let _ = writeln!(
             s,
-            "  {:>8.3}  {:>14}  {:>9.3} / {:>9.3}  {:>9.3} / {:>9.3}  {:<16} {:>13.4}  {}{}",
-            p.rpm,
+            "{:>9}  {:>9}  {:>9} {:>9}  {:>9} {:>9}  {:<16} {:>9}  {:>10}{}",
+            sig4(p.rpm),
             if p.sufficient_exists {
-                format!("{:.6}", p.required)
+                sig4(p.required)
             } else {
                 "none".to_string()
             },
-            p.force[0],
-            p.deflection[0],
-            p.force[1],
-            p.deflection[1],
+            sig4(p.force[0]),
+            sig4(p.deflection[0]),
+            sig4(p.force[1]),
+            sig4(p.deflection[1]),
             binding(p),
-            c.case_preload / p.required,
+            sig4(c.case_preload / p.required),
             if !p.sufficient_exists {
                 "none (empty)".to_string()
             } else {
-                p.upper.map_or("∞".to_string(), |u| format!("{u:.6}"))
+                p.upper.map_or("∞".to_string(), sig4)
             },
             if c.stability[i].unstable() {
                 "   orbit UNSTABLE: not claimed"
@@ -337,19 +377,25 @@ pub fn table(name: &str, c: &PreloadCheck) -> String {
     }
     let _ = writeln!(
         s,
-        "static limit (no STE, 2 R_G F_pre = T_L for symmetric chains): {:.6} N m",
-        c.static_required
+        "static limit (no STE, 2 R_G F_pre = T_L for symmetric chains): {} N m",
+        sig4(c.static_required)
     );
     let _ = writeln!(
         s,
-        "largest required: {:.6} N m at {:.3} rpm; case pre-load {:.6} N m; smallest case/required {:.4}",
-        c.max_required, c.max_required_rpm, c.case_preload, c.min_ratio
+        "largest required: {} N m at {} rpm; case pre-load {} N m; smallest case/required {}",
+        sig4(c.max_required),
+        sig4(c.max_required_rpm),
+        c.case_preload,
+        sig4(c.min_ratio)
     );
     for u in &c.unstable {
         let _ = writeln!(
             s,
-            "WARNING: the linear periodic orbit is UNSTABLE at {:.3}–{:.3} rpm (worst at {:.3} rpm: {}): the drive does not follow it there, the required pre-load is not claimed (shaded on the chart)",
-            u.rpm_from, u.rpm_to, u.worst_rpm, u.reason
+            "WARNING: the linear periodic orbit is UNSTABLE at {}–{} rpm (worst at {} rpm: {}): the drive does not follow it there, the required pre-load is not claimed (shaded on the chart)",
+            sig4(u.rpm_from),
+            sig4(u.rpm_to),
+            sig4(u.worst_rpm),
+            u.reason
         );
     }
     if c.shortfalls.is_empty() && c.unstable.is_empty() {
@@ -371,11 +417,11 @@ pub fn table(name: &str, c: &PreloadCheck) -> String {
             };
             let _ = writeln!(
                 s,
-                "{what} at {:.3}–{:.3} rpm: worst by {:.6} N m at {:.3} rpm{}",
-                f.rpm_from,
-                f.rpm_to,
-                f.worst_shortfall,
-                f.worst_rpm,
+                "{what} at {}–{} rpm: worst by {} N m at {} rpm{}",
+                sig4(f.rpm_from),
+                sig4(f.rpm_to),
+                sig4(f.worst_shortfall),
+                sig4(f.worst_rpm),
                 if f.no_feasible > 0 {
                     format!(" ({} speeds with no feasible pre-load)", f.no_feasible)
                 } else {

@@ -119,8 +119,8 @@ pub fn run(args: Args) -> Result<u8, CliError> {
         }
         _ => CliError::Numerical(e.to_string()),
     })?;
-    let physical = strutt_model::Scales::new(case.conversion.as_ref(), &case.params)
-        .map(|sc| sc.point(r.omega, r.min, r.max, &r.force));
+    let scales = strutt_model::Scales::new(case.conversion.as_ref(), &case.params);
+    let physical = scales.map(|sc| sc.point(r.omega, r.min, r.max, &r.force));
     // The orbit: exact samples of the closed-form flow, or the HB Fourier series.
     let orbit = match (r.method, r.initial_state) {
         (strutt_hb::SolverMethod::PiecewiseExact, Some(y0)) => {
@@ -141,8 +141,9 @@ pub fn run(args: Args) -> Result<u8, CliError> {
         print!("{}", to_json(&out)?);
     } else {
         print!("{}", table(&case.name, &case.params, &r));
-        if let Some(ph) = &physical {
-            print!("{}", crate::common::physical_table(ph));
+        if let (Some(ph), Some(sc)) = (&physical, &scales) {
+            let dte = crate::common::DteParts::new(sc, &case.params, r.mean);
+            print!("{}", crate::common::physical_table(ph, &dte));
         }
     }
     Ok(truncation_exit(&opts, &case.params, r.truncation_error))

@@ -304,8 +304,9 @@ pub fn run(args: Args) -> Result<u8, CliError> {
         "check          mean-force identity ⟨k f(x)⟩ = F̄: relative residual {:.2e}",
         m.mean_force_residual
     );
-    if let Some(ph) = &physical {
-        print!("{}", crate::common::physical_table(ph));
+    if let (Some(ph), Some(sc)) = (&physical, &scales) {
+        let dte = crate::common::DteParts::new(sc, &case.params, sim.metrics.steady.mean);
+        print!("{}", crate::common::physical_table(ph, &dte));
     }
     println!("wrote {}", out.display());
     Ok(0)
