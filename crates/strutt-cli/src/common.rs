@@ -391,11 +391,13 @@ pub struct Provenance<'a> {
     pub version: &'static str,
     /// Case name.
     pub case: &'a str,
-    /// Case file path, if any.
+    /// Case file path (absent when the parameters come from flags only).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub case_file: Option<String>,
     /// Non-dimensional parameters actually used.
     pub params: &'a strutt_model::Params,
-    /// Physical conversion, if the case has gear data.
+    /// Physical conversion, if the case has gear data (absent otherwise).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub conversion: Option<&'a strutt_model::Conversion>,
 }
 

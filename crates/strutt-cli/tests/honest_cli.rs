@@ -215,3 +215,277 @@ fn stiffness_given_twice_is_located_and_named() {
         assert!(!out.exists(), "{name}: wrote output");
     }
 }
+
+/// JSON paths holding `null` in `v` (serde writes `None` and non-finite numbers as null).
+fn nulls(v: &serde_json::Value, path: &str, out: &mut Vec<String>) {
+    match v {
+        serde_json::Value::Null => out.push(path.to_string()),
+        serde_json::Value::Array(a) => {
+            for (i, x) in a.iter().enumerate() {
+                nulls(x, &format!("{path}[{i}]"), out);
+            }
+        }
+        serde_json::Value::Object(m) => {
+            for (k, x) in m {
+                nulls(x, &format!("{path}.{k}"), out);
+            }
+        }
+        _ => {}
+    }
+}
+
+fn json_files(dir: &Path, out: &mut Vec<PathBuf>) {
+    let Ok(rd) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for e in rd.flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            json_files(&p, out);
+        } else if p.extension().is_some_and(|x| x == "json") {
+            out.push(p);
+        }
+    }
+}
+
+/// No `null` in the JSON of an exit-0 run of the main commands — on stdout (`--json`) or in
+/// the files written — on the spur pair (rectangular mesh, backlash, gear data), the
+/// backlash and baseline cases, flags without a case file, and the whole drive. `None` values are omitted (with a
+/// reason field where one is needed: `not_settled` beside a missing `settling_time`).
+/// (`strutt report` is scanned by the report's own tests.)
+#[test]
+fn json_outputs_hold_no_null() {
+    let d = tmp("nulls");
+    let spur = case("spur_19_87.toml");
+    let bl = case("backlash.toml");
+    let base = case("baseline.toml");
+    let drive = case("dual_pinion.toml");
+    let o = |n: &str| d.join(n).to_string_lossy().into_owned();
+    let runs: Vec<Vec<String>> = vec![
+        vec!["floquet".into(), spur.clone()],
+        // Parameters from flags alone (no case file, no gear data).
+        vec![
+            "response".into(),
+            "--zeta".into(),
+            "0.05".into(),
+            "--kappa".into(),
+            "0.2".into(),
+            "--omega".into(),
+            "1".into(),
+        ],
+        vec!["response".into(), spur.clone()],
+        vec!["response".into(), bl.clone()],
+        vec![
+            "simulate".into(),
+            spur.clone(),
+            "--no-plots".into(),
+            "--out".into(),
+            o("sim"),
+        ],
+        // Too short to settle: settling_time is absent and not_settled says why.
+        vec![
+            "simulate".into(),
+            bl.clone(),
+            "--tau-end".into(),
+            "20".into(),
+            "--no-plots".into(),
+            "--out".into(),
+            o("sim-short"),
+        ],
+        vec![
+            "frc".into(),
+            spur.clone(),
+            "--no-charts".into(),
+            "--out".into(),
+            o("frc"),
+        ],
+        vec![
+            "sweep".into(),
+            spur.clone(),
+            "--rpm".into(),
+            "500:3000:4".into(),
+            "--no-plots".into(),
+            "--out".into(),
+            o("sweep"),
+        ],
+        vec!["margin".into(), spur.clone()],
+        vec!["margin".into(), base.clone()],
+        vec![
+            "check".into(),
+            bl.clone(),
+            "--points".into(),
+            "9".into(),
+            "--no-plots".into(),
+            "--out".into(),
+            o("check"),
+        ],
+        vec![
+            "campbell".into(),
+            spur.clone(),
+            "--no-plots".into(),
+            "--out".into(),
+            o("camp"),
+        ],
+        vec![
+            "map".into(),
+            base.clone(),
+            "--omega".into(),
+            "0.5:2.5:6".into(),
+            "--kappa".into(),
+            "0:0.5:4".into(),
+            "--no-plots".into(),
+            "--out".into(),
+            o("map"),
+        ],
+        vec![
+            "bifurcation".into(),
+            bl.clone(),
+            "--omega".into(),
+            "0.8:1.0:3".into(),
+            "--no-plots".into(),
+            "--out".into(),
+            o("bif"),
+        ],
+        vec!["modes".into(), drive.clone()],
+        vec!["floquet".into(), drive.clone()],
+        vec!["response".into(), drive.clone()],
+        vec![
+            "preload".into(),
+            drive.clone(),
+            "--rpm".into(),
+            "5:160:4".into(),
+            "--no-charts".into(),
+            "--out".into(),
+            o("preload"),
+        ],
+        vec![
+            "reverse".into(),
+            drive.clone(),
+            "--no-charts".into(),
+            "--out".into(),
+            o("rev"),
+        ],
+    ];
+    let mut found = Vec::new();
+    for args in &runs {
+        let mut a: Vec<&str> = args.iter().map(String::as_str).collect();
+        a.push("--json");
+        let out = run(&a);
+        ok(&out, &args.join(" "));
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout)
+            .unwrap_or_else(|e| panic!("{}: stdout is not JSON: {e}", args.join(" ")));
+        let mut n = Vec::new();
+        nulls(&v, "", &mut n);
+        if !n.is_empty() {
+            found.push(format!("{} (stdout): {n:?}", args.join(" ")));
+        }
+        if args[..2] == ["simulate".to_string(), bl.clone()] {
+            let m = &v["metrics"];
+            assert!(m.get("settling_time").is_none(), "{m}");
+            assert!(m["not_settled"].as_str().unwrap().contains("τ_end"), "{m}");
+        }
+    }
+    let mut files = Vec::new();
+    json_files(&d, &mut files);
+    assert!(files.len() >= 8, "{files:?}");
+    for f in files {
+        let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&f).unwrap()).unwrap();
+        let mut n = Vec::new();
+        nulls(&v, "", &mut n);
+        if !n.is_empty() {
+            found.push(format!("{}: {:?}", f.display(), &n[..n.len().min(5)]));
+        }
+    }
+    assert!(
+        found.is_empty(),
+        "null in exit-0 JSON:\n{}",
+        found.join("\n")
+    );
+}
+
+/// `strutt preload` names its columns with units (the pre-load, N m, each mesh's contact
+/// condition needs) instead of the unexplained "mesh A F / u", explains them above the
+/// table, and `--help` documents the columns and the JSON fields.
+#[test]
+fn preload_columns_have_units_and_are_explained() {
+    let d = tmp("preload");
+    let o = run(&[
+        "preload",
+        &case("dual_pinion.toml"),
+        "--rpm",
+        "5:160:4",
+        "--no-charts",
+        "--out",
+        d.to_str().unwrap(),
+    ]);
+    ok(&o, "preload");
+    let t = String::from_utf8_lossy(&o.stdout);
+    assert!(!t.contains("F / u"), "{t}");
+    for col in ["A: F ≥ 0", "A: u ≥ 0", "B: F ≥ 0", "B: u ≥ 0", "(N m)"] {
+        assert!(t.contains(col), "{col}: {t}");
+    }
+    assert!(
+        t.contains("columns: the pre-load torque T_pre (N m at each pinion)"),
+        "{t}"
+    );
+    // The values of the table are the JSON's (4 significant figures): at 160 rpm mesh B's
+    // force condition needs `required`.
+    let v: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(d.join("preload.json")).unwrap()).unwrap();
+    let last = v["points"].as_array().unwrap().last().unwrap().clone();
+    let req = last["required"].as_f64().unwrap();
+    let row = t
+        .lines()
+        .find(|l| l.trim_start().starts_with("160.0"))
+        .unwrap();
+    assert!(
+        row.contains(&format!("{:.2}", req)),
+        "{row} vs required {req}"
+    );
+    let h = run(&["preload", "--help"]);
+    let h = String::from_utf8_lossy(&h.stdout);
+    for s in [
+        "`A: F ≥ 0` = max_t[−F_A⁰/s_A]",
+        "force = [A, B] and deflection = [A, B]",
+        "force_time",
+    ] {
+        assert!(h.contains(s), "{s}: {h}");
+    }
+}
+
+/// `simulate` and `response` say once that the DTE includes the static deflection (and,
+/// with backlash, the half-width): for the spur pair F_m/k_m = l_c = 17.38 µm (F̄ = 1) and
+/// b = 30 µm, so the DTE rests at 47.38 µm and its mean is stated beside the amplitude.
+#[test]
+fn dte_line_states_the_static_deflection() {
+    let spur = case("spur_19_87.toml");
+    let d = tmp("dte");
+    for args in [
+        vec!["response", spur.as_str()],
+        vec![
+            "simulate",
+            spur.as_str(),
+            "--no-plots",
+            "--out",
+            d.to_str().unwrap(),
+        ],
+    ] {
+        let o = run(&args);
+        ok(&o, args[0]);
+        let t = String::from_utf8_lossy(&o.stdout);
+        assert!(t.contains("µm amplitude about a mean of 47."), "{t}");
+        assert!(
+            t.contains("the DTE includes the static deflection F_m/k_m = 17.38 µm and the backlash half-width 30.00 µm (at rest 47.38 µm"),
+            "{t}"
+        );
+        assert_eq!(t.matches("static deflection").count(), 1, "{t}");
+    }
+    // Without backlash only the static deflection is named.
+    let o = run(&["response", &spur, "--backlash", "0"]);
+    ok(&o, "response b = 0");
+    let t = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        t.contains("the DTE includes the static deflection F_m/k_m = 17.38 µm (dynamic mean shift"),
+        "{t}"
+    );
+}

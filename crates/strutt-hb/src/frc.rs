@@ -100,8 +100,9 @@ pub struct FrcOptions {
     pub floquet: FloquetOptions,
     /// Points of the zero-backlash (linear) curve overlaid when b > 0 (default 120).
     pub linear_points: usize,
-    /// Solver (default: automatic, [`SolverMethod::auto_for`]).
-    #[serde(default)]
+    /// Solver (default: automatic, [`SolverMethod::auto_for`]; absent from the JSON when
+    /// automatic — the branch's `method` gives the solver used).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub method: Option<SolverMethod>,
 }
 

@@ -349,7 +349,9 @@ pub fn analyze_orbit(
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ResponseOptions {
-    /// Number of harmonics (default: automatic, [`Harmonics::auto_for`]).
+    /// Number of harmonics (default: automatic, [`Harmonics::auto_for`]; absent from the
+    /// JSON when automatic — the response's `harmonics` gives the H used).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub harmonics: Option<Harmonics>,
     /// Newton options.
     pub newton: NewtonOptions,
@@ -357,8 +359,9 @@ pub struct ResponseOptions {
     pub floquet: FloquetOptions,
     /// Solver (default: automatic, [`SolverMethod::auto_for`]: the exact piecewise flow for
     /// rectangular or constant stiffness, harmonic balance otherwise). `harmonics` applies to
-    /// harmonic balance only.
-    #[serde(default)]
+    /// harmonic balance only. Absent from the JSON when automatic (the response's `method`
+    /// gives the solver used).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub method: Option<SolverMethod>,
 }
 

@@ -34,28 +34,28 @@ pub struct GearData {
     /// Mean mesh stiffness k_m (N/m).
     pub mesh_stiffness: f64,
     /// Stiffness variation shape (non-dimensional, mean 1).
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub stiffness: Option<MeshStiffness>,
     /// Damping ratio ζ (give this or `damping_coefficient`).
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub damping_ratio: Option<f64>,
     /// Mesh damping coefficient c (N s/m).
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub damping_coefficient: Option<f64>,
     /// Pinion torque T1 (N m); the mean mesh force is F_m = T1 / r1.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub torque: Option<f64>,
     /// Pinion speed (rpm).
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub pinion_speed_rpm: Option<f64>,
     /// STE harmonics with amplitudes E_n in metres.
     #[serde(default)]
     pub ste: Vec<Harmonic>,
     /// Backlash half-width b (m).
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub backlash: Option<f64>,
     /// Length scale l_c (m); default the static deflection F_m / k_m.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub length_scale: Option<f64>,
     /// The ISO 6336-1 intermediates (q′, c′, c_γα, ε_α) when `[gear.iso6336]` gave the mean
     /// stiffness (derived, for display; not part of the case's serialised form).
@@ -398,9 +398,11 @@ pub struct Conversion {
     pub ratio: f64,
     /// Mean mesh stiffness (N/m).
     pub mesh_stiffness: f64,
-    /// Mean mesh force F_m (N), if the torque is given.
+    /// Mean mesh force F_m (N), if the torque is given (absent otherwise).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mean_force: Option<f64>,
-    /// Length scale l_c (m), if determined.
+    /// Length scale l_c (m), if determined (absent otherwise).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub length_scale: Option<f64>,
 }
 

@@ -122,9 +122,13 @@ pub struct CheckOptions {
     /// Ω values of check (a) (empty: the case's Ω, 1 and 2: the operating point and the
     /// centres of the first two instability tongues).
     pub floquet_omegas: Vec<f64>,
-    /// Ω of check (b) (default: the case's Ω).
+    /// Ω of check (b) (default: the case's Ω; absent from the JSON then — the report's
+    /// `orbit_omega` gives the Ω used).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub orbit_omega: Option<f64>,
-    /// Ω window of checks (c), (d) (default [0.6, 1.4]).
+    /// Ω window of checks (c), (d) (default [0.6, 1.4]; the report's `window` gives the one
+    /// used).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub window: Option<(f64, f64)>,
     /// Sweep grid points over the window (default 57).
     pub sweep_points: usize,

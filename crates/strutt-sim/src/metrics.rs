@@ -67,8 +67,13 @@ pub struct SpectrumLine {
 /// All metrics of a history.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Metrics {
-    /// Settling time (None if not settled within the horizon).
+    /// Settling time (None if not settled within the horizon: absent from the JSON, and
+    /// `not_settled` says why).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub settling_time: Option<f64>,
+    /// Why there is no settling time (present exactly when `settling_time` is absent).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub not_settled: Option<String>,
     /// Threshold fraction of the steady peak-to-peak used for the settling time.
     pub settle_fraction: f64,
     /// The settling-time definition, in words.
@@ -214,6 +219,13 @@ pub fn compute_metrics(params: &Params, h: &TimeHistory, settle_fraction: f64) -
     };
     let scale = params.fbar.abs().max(pp).max(f64::MIN_POSITIVE);
     Metrics {
+        not_settled: settling_time.is_none().then(|| {
+            format!(
+                "|x − x_p| still exceeds {:.3} % of the steady peak-to-peak near the end of the run (last two periods differ by {:.3e} of it): not settled within τ_end",
+                100.0 * settle_fraction,
+                periodicity_residual
+            )
+        }),
         settling_time,
         settle_fraction,
         settle_definition: format!(

@@ -97,7 +97,9 @@ pub enum ShootingError {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ShootingOptions {
-    /// RK4 steps per excitation period (default: ≥ 400 per natural period, ≥ 64 per period).
+    /// RK4 steps per excitation period (default: ≥ 400 per natural period, ≥ 64 per period;
+    /// absent from the JSON then).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub steps_per_period: Option<usize>,
     /// Newton tolerance ‖R‖∞ ≤ tol · (1 + ‖y₀‖∞) (default 1e-11).
     pub tolerance: f64,

@@ -129,7 +129,9 @@ pub struct PointOptions {
     pub early_exit: bool,
     /// Periods recorded after the transient (default 64).
     pub record_periods: usize,
-    /// RK4 steps per excitation period (default: from `steps_per_natural_period`).
+    /// RK4 steps per excitation period (default: from `steps_per_natural_period`; absent
+    /// from the JSON then — each point's `steps_per_period` gives the steps used).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub steps_per_period: Option<usize>,
     /// Without `steps_per_period`: m = ⌈T / T_nat · this⌉ (T_nat = 2π/sqrt(max k)), at least
     /// 64 per excitation period, at each Ω (default 200).

@@ -420,6 +420,7 @@ pub struct FrcStudy {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rpm_max: Option<f64>,
     /// Number of harmonics H (default: automatic from the residual tolerance).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub harmonics: Option<usize>,
 }
 
