@@ -970,19 +970,24 @@ impl OrbitStability {
             None => "none",
             Some(D::Flip) => "flip",
             Some(D::Divergence) => "divergence",
-            Some(D::NeimarkSacker) => "neimark_sacker",
+            Some(D::NeimarkSacker) => "Neimark–Sacker",
         };
         let verdict = match self.verdict {
             strutt_floquet::Verdict::Stable => "stable",
             strutt_floquet::Verdict::Marginal => "marginal (|ρ − 1| ≤ δρ)",
             strutt_floquet::Verdict::Unstable => "parametric instability",
         };
-        let mut s = format!("{verdict}, {ty}");
+        // "stable" alone when there is no instability (not "stable, none").
+        let mut s = if self.instability.is_some() {
+            format!("{verdict}, {ty}")
+        } else {
+            verdict.to_string()
+        };
         if let Some(t) = &self.tongue {
             let hz: Vec<String> = self
                 .tongue_modes_hz
                 .iter()
-                .map(|f| format!("{f:.1} Hz"))
+                .map(|f| format!("{} Hz", strutt_model::view::sig4(*f)))
                 .collect();
             let _ = std::fmt::Write::write_fmt(
                 &mut s,
@@ -1006,8 +1011,9 @@ impl OrbitStability {
         let _ = std::fmt::Write::write_fmt(
             &mut s,
             format_args!(
-                ", ρ = {:.6} ± {:.1e}",
-                self.spectral_radius, self.spectral_radius_error
+                ", ρ = {} ± {}",
+                strutt_model::view::sig4(self.spectral_radius),
+                strutt_model::view::sig(self.spectral_radius_error, 2)
             ),
         );
         s

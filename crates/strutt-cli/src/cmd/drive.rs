@@ -140,14 +140,15 @@ pub fn modes_text(modes: &[Mode]) -> String {
             .abs()
             .max(m.mesh_deflection[1].abs())
             .max(f64::MIN_POSITIVE);
+        let sig = strutt_model::view::sig4;
         let _ = writeln!(
             s,
-            "  {i}  {:<10.3}  {:<9.5}  ({:+.4e}, {:+.4e}, {:+.4e})  {:+.3} : {:+.3}   {:4.1}/{:4.1}/{:4.1}       {}",
-            m.frequency_hz,
-            m.omega,
-            m.shape[0],
-            m.shape[1],
-            m.shape[2],
+            "  {i}  {:<10}  {:<9}  ({:>10}, {:>10}, {:>10})    {:+.3} : {:+.3}   {:4.1}/{:4.1}/{:4.1}       {}",
+            sig(m.frequency_hz),
+            sig(m.omega),
+            sig(m.shape[0]),
+            sig(m.shape[1]),
+            sig(m.shape[2]),
             m.mesh_deflection[0] / umax,
             m.mesh_deflection[1] / umax,
             100.0 * m.energy_share[0],

@@ -89,60 +89,91 @@ fn text(
 ) -> String {
     use std::fmt::Write;
     let mut s = String::new();
+    use strutt_model::view::sig4;
     let _ = writeln!(s, "case: {} (whole drive)", case.name);
     let _ = writeln!(s, "{}", case.statics.describe());
     let _ = writeln!(
         s,
-        "pinion {rpm:.4} rpm, mesh frequency {:.4} Hz, Ω = {omega:.6}, mesh phase γ = {}, T = {:.6}",
-        model.pinion_teeth as f64 * rpm / 60.0,
+        "pinion {} rpm, mesh frequency {} Hz, Ω = {}, mesh phase γ = {}, mesh period T = {} (non-dimensional)",
+        sig4(rpm),
+        sig4(model.pinion_teeth as f64 * rpm / 60.0),
+        sig4(omega),
         model.mesh_phase,
-        r.period
+        sig4(r.period)
     );
     s.push_str("modes at mean stiffness:\n");
     s.push_str(&drive::modes_text(modes));
     let _ = writeln!(
         s,
-        "method {:?}, tolerance {:e}, {} steps",
-        r.options.method, r.options.tolerance, r.steps
+        "method: {}, tolerance {:e}, {} steps",
+        match r.options.method {
+            strutt_floquet::Method::HighOrder => "high-order (Taylor series / exact pieces)",
+            strutt_floquet::Method::Rk4 => "classic RK4",
+        },
+        r.options.tolerance,
+        r.steps
     );
-    let _ = writeln!(s, "Floquet multipliers μ (per mesh period):");
+    let _ = writeln!(
+        s,
+        "Floquet multipliers μ (per mesh period; full precision in --json):"
+    );
     for m in &r.multipliers {
         let _ = writeln!(
             s,
-            "  μ = {:>+.12e} {:>+.12e}i   |μ| = {:.12e}",
-            m.re,
-            m.im,
-            m.norm()
+            "  μ = {:>10} {:>11}i   |μ| = {}",
+            sig4(m.re),
+            format!("{}{}", if m.im < 0.0 { "-" } else { "+" }, sig4(m.im.abs())),
+            sig4(m.norm())
         );
     }
-    let _ = writeln!(s, "spectral radius ρ = {:.12e}", r.spectral_radius);
-    let _ = writeln!(s, "margin 1 − ρ     = {:+.6e}", r.margin);
     let _ = writeln!(
         s,
-        "Liouville residual |det Φ / exp(−T tr(M⁻¹C)) − 1| = {:.2e} ({:?})",
-        r.liouville_residual, r.liouville_basis
+        "spectral radius ρ = {}   margin 1 − ρ = {}",
+        sig4(r.spectral_radius),
+        sig4(r.margin)
     );
-    let verdict = match r.instability {
-        None => "stable: every free-vibration component decays".to_string(),
-        Some(DriveInstability::Flip) => "UNSTABLE, flip: a real multiplier passed −1 (odd primary tongue, period-2T growth)".into(),
-        Some(DriveInstability::Divergence) => "UNSTABLE, divergence: a real multiplier passed +1 (even primary tongue, period-T growth)".into(),
-        Some(DriveInstability::NeimarkSacker) => "UNSTABLE, Neimark–Sacker: a complex pair left the unit circle (combination tongue, quasi-periodic growth)".into(),
+    let _ = writeln!(
+        s,
+        "Liouville residual |det Φ / exp(−T tr(M⁻¹C)) − 1| = {} (det Φ from {})",
+        sig4(r.liouville_residual),
+        match r.liouville_basis {
+            strutt_floquet::drive::LiouvilleBasis::Period => "the multipliers",
+            strutt_floquet::drive::LiouvilleBasis::Steps => "the step propagators",
+        }
+    );
+    let verdict = match (r.verdict, r.instability) {
+        (strutt_floquet::Verdict::Marginal, _) => {
+            "marginal: ρ = 1 within its error estimate (on a stability boundary)".to_string()
+        }
+        (_, None) => "stable: every free-vibration component decays".to_string(),
+        (_, Some(DriveInstability::Flip)) => "UNSTABLE, flip: a real multiplier passed −1 (odd primary tongue, period-2T growth)".into(),
+        (_, Some(DriveInstability::Divergence)) => "UNSTABLE, divergence: a real multiplier passed +1 (even primary tongue, period-T growth)".into(),
+        (_, Some(DriveInstability::NeimarkSacker)) => "UNSTABLE, Neimark–Sacker: a complex pair left the unit circle (combination tongue, quasi-periodic growth)".into(),
     };
     let _ = writeln!(s, "verdict: {verdict}");
     if let Some(t) = &r.tongue {
         let names: Vec<String> = t
             .modes
             .iter()
-            .map(|&i| format!("{i} ({}, {:.1} Hz)", modes[i].label, modes[i].frequency_hz))
+            .map(|&i| {
+                format!(
+                    "{i} ({}, {} Hz)",
+                    modes[i].label,
+                    sig4(modes[i].frequency_hz)
+                )
+            })
             .collect();
         let _ = writeln!(
             s,
-            "tongue: {:?} n = {} of mode(s) {} (centre Ω = {:.6}, {:.2} rpm)",
-            t.kind,
+            "tongue: {} n = {} of mode(s) {} (centre Ω = {}, {} rpm)",
+            match t.kind {
+                strutt_floquet::drive::TongueKind::Primary => "primary",
+                strutt_floquet::drive::TongueKind::Sum => "sum combination",
+            },
             t.order,
             names.join(" + "),
-            t.centre_omega,
-            model.scales().rpm_from_omega(t.centre_omega)
+            sig4(t.centre_omega),
+            sig4(model.scales().rpm_from_omega(t.centre_omega))
         );
     }
     s

@@ -4,6 +4,7 @@ use crate::cmd::drive::{self, DriveProvenance};
 use crate::common::{CaseArgs, CliError, to_json};
 use serde::Serialize;
 use strutt_model::DriveCase;
+use strutt_model::view::sig4;
 use strutt_sim::drive_forced::{
     DriveForcedError, DriveResponse, OrbitSample, PeriodicOptions, Stats, drive_response,
     periodic_parts_in,
@@ -239,8 +240,11 @@ pub fn run(dc: DriveCase, args: &CaseArgs, samples: usize, json: bool) -> Result
         return Ok(0);
     }
     println!(
-        "case: {}   pinion {:.4} rpm   mesh {:.4} Hz   pre-load {:.4} N m",
-        dc.name, r.rpm, r.mesh_hz, r.preload_torque
+        "case: {}   pinion {} rpm   mesh {} Hz   pre-load {} N m",
+        dc.name,
+        sig4(r.rpm),
+        sig4(r.mesh_hz),
+        sig4(r.preload_torque)
     );
     println!("contact state: {}", dc.statics.describe());
     print!("{}", headline_text(&headline, &r, &stab));
@@ -255,18 +259,18 @@ pub fn run(dc: DriveCase, args: &CaseArgs, samples: usize, json: bool) -> Result
                 continue;
             }
             println!(
-                "  mesh {}: F in [{:.4}, {:.4}] N, {} separations per period ({:.4} of the period), {} back-flank impacts",
+                "  mesh {}: F in [{}, {}] N, {} separations per period ({} of the period), {} back-flank impacts",
                 ["A", "B"][c],
-                e.min_force,
-                e.max_force,
+                sig4(e.min_force),
+                sig4(e.max_force),
                 e.separations.len(),
-                e.lost_fraction,
+                sig4(e.lost_fraction),
                 e.back_flank_impacts.len()
             );
         }
         println!(
-            "  stability of the orbit: ρ = {:.6} ({})",
-            s.spectral_radius,
+            "  stability of the orbit: ρ = {} ({})",
+            sig4(s.spectral_radius),
             if s.spectral_radius < 1.0 {
                 "stable"
             } else {
@@ -305,19 +309,24 @@ fn headline_text(
         let f = &h.force[c];
         let _ = writeln!(
             s,
-            "  {n}  min {:.6} N  mean {:.6} N  max {:.6} N",
-            f.min, f.mean, f.max
+            "  {n}  min {} N  mean {} N  max {} N",
+            sig4(f.min),
+            sig4(f.mean),
+            sig4(f.max)
         );
     }
     let _ = writeln!(
         s,
-        "  K_v = max F_A / static F_A ({:.6} N) = {:.6}",
-        r.static_force[0], h.dynamic_factor
+        "  K_v = max F_A / static F_A ({} N) = {}",
+        sig4(r.static_force[0]),
+        sig4(h.dynamic_factor)
     );
     let _ = writeln!(
         s,
-        "  bull-gear position error peak-to-peak {:.6} arcsec (min {:.6}, max {:.6})",
-        h.position_error_ptp_arcsec, h.position_error_arcsec.min, h.position_error_arcsec.max
+        "  bull-gear position error peak-to-peak {} arcsec (min {}, max {})",
+        sig4(h.position_error_ptp_arcsec),
+        sig4(h.position_error_arcsec.min),
+        sig4(h.position_error_arcsec.max)
     );
     let _ = writeln!(
         s,
@@ -333,8 +342,8 @@ fn headline_text(
     if st.unstable() {
         let _ = writeln!(
             s,
-            "WARNING: the linear periodic orbit is UNSTABLE at {:.4} rpm (parametric resonance): free vibration grows on it, the mesh forces below and the required pre-load are not claimed; run `strutt simulate` for what the drive does",
-            r.rpm
+            "WARNING: the linear periodic orbit is UNSTABLE at {} rpm (parametric resonance): free vibration grows on it, the mesh forces below and the required pre-load are not claimed; run `strutt simulate` for what the drive does",
+            sig4(r.rpm)
         );
     }
     s
@@ -367,20 +376,26 @@ fn table(r: &DriveResponse) -> String {
         let f = &r.force[c];
         let _ = writeln!(
             s,
-            "  {n}   {:>13.6} {:>14.6} {:>13.6} {:>14.6}",
-            f.min, f.mean, f.max, r.static_force[c]
+            "  {n}   {:>13} {:>14} {:>13} {:>14}",
+            sig4(f.min),
+            sig4(f.mean),
+            sig4(f.max),
+            sig4(r.static_force[c])
         );
     }
     let _ = writeln!(
         s,
-        "  dynamic factor K_v = max F_A / static F_A = {:.6}",
-        r.dynamic_factor
+        "  dynamic factor K_v = max F_A / static F_A = {}",
+        sig4(r.dynamic_factor)
     );
     let pe = &r.position_error_arcsec;
     let _ = writeln!(
         s,
-        "  bull-gear position error (arcsec): min {:.6}  mean {:.6}  max {:.6}  peak-to-peak {:.6}",
-        pe.min, pe.mean, pe.max, r.position_error_ptp_arcsec
+        "  bull-gear position error (arcsec): min {}  mean {}  max {}  peak-to-peak {}",
+        sig4(pe.min),
+        sig4(pe.mean),
+        sig4(pe.max),
+        sig4(r.position_error_ptp_arcsec)
     );
     let _ = writeln!(
         s,
@@ -396,15 +411,15 @@ fn table(r: &DriveResponse) -> String {
     let q = &r.required;
     let _ = writeln!(
         s,
-        "  required pre-load at this speed (both meshes closed): {:.6} N m (mesh {}, {} criterion); case has {:.6} N m ({:.3}×){}",
-        q.required,
+        "  required pre-load at this speed (both meshes closed): {} N m (mesh {}, {} criterion); case has {} N m ({}×){}",
+        sig4(q.required),
         ["A", "B"][q.binding_mesh],
         match q.binding {
             strutt_sim::drive_forced::Criterion::Force => "force",
             strutt_sim::drive_forced::Criterion::Deflection => "deflection",
         },
-        r.preload_torque,
-        r.preload_torque / q.required,
+        sig4(r.preload_torque),
+        sig4(r.preload_torque / q.required),
         if r.stability.as_ref().is_some_and(|st| st.unstable()) {
             "  — NOT claimed: the linear orbit is unstable"
         } else {
@@ -415,8 +430,8 @@ fn table(r: &DriveResponse) -> String {
     let _ = writeln!(s, "  orbit closure ‖y(T) − y(0)‖/‖y(0)‖  {:.2e}", r.closure);
     let _ = writeln!(
         s,
-        "  spectral radius ρ of Φ (Gelfand)    {:.9}  ({})",
-        r.spectral_radius_bound,
+        "  spectral radius ρ of Φ (Gelfand)    {}  ({})",
+        sig4(r.spectral_radius_bound),
         if r.spectral_radius_bound < 1.0 {
             "< 1: the orbit attracts"
         } else {
