@@ -80,6 +80,11 @@ fn table_renders(md: &str, file: &str) {
         !md.contains("ln/y(jT)/"),
         "{file}: bars turned into slashes"
     );
+    // Words, not Rust debug names, in the notes.
+    for debug in ["Floquet Stable", "(Settled)", "ReachedEnd"] {
+        assert!(!md.contains(debug), "{file}: `{debug}` in check.md:\n{md}");
+    }
+    assert!(md.contains("Floquet stable") && md.contains("HB reached the end of the window"));
 }
 
 #[test]

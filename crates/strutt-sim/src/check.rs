@@ -386,8 +386,12 @@ fn check_growth(
             },
             0.0,
             format!(
-                "values: stable; Floquet {:?}, RK4 {} (σ = {sigma:.4e}){}",
-                fr.verdict,
+                "values: stable; Floquet {}, RK4 {} (σ = {sigma:.4e}){}",
+                match fr.verdict {
+                    strutt_floquet::Verdict::Stable => "stable",
+                    strutt_floquet::Verdict::Marginal => "marginal",
+                    strutt_floquet::Verdict::Unstable => "unstable",
+                },
                 if sim_stable { "decays" } else { "grows" },
                 if marginal {
                     "; marginal point: agreement not required"
@@ -472,8 +476,15 @@ fn check_orbits(params: &Params, omega: f64, rows: &mut Vec<CheckRow>) -> Result
         d1,
         tol_hb,
         format!(
-            "amplitudes (half peak-to-peak); difference = max |x_HB − x_RK4| over a period / amplitude; H = {}, truncation estimate {:.2e}; RK4 from the HB state + {ORBIT_PERTURBATION} × amplitude, settled after {} periods ({:?})",
-            hb.harmonics, trunc, long.transient_periods, long.outcome
+            "amplitudes (half peak-to-peak); difference = max |x_HB − x_RK4| over a period / amplitude; H = {}, truncation estimate {:.2e}; RK4 from the HB state + {ORBIT_PERTURBATION} × amplitude, settled after {} periods ({})",
+            hb.harmonics,
+            trunc,
+            long.transient_periods,
+            match long.outcome {
+                crate::sweep::PointOutcome::Settled => "settled",
+                crate::sweep::PointOutcome::NotSettled => "NOT settled",
+                crate::sweep::PointOutcome::Diverged => "DIVERGED",
+            }
         ),
     ));
     let d2 = max_diff(&hb_orbit(&sh_orbit)?, &sh_orbit) / amp;
@@ -587,7 +598,7 @@ fn check_folds_and_stability(
         },
         0.0,
         format!(
-            "values: complete; HB {:?} (H = {}), shooting {:?}",
+            "values: complete; HB {} (H = {}), shooting {}",
             hb.outcome, hb.harmonics, sh.outcome
         ),
     ));
