@@ -479,14 +479,25 @@ pub fn operating_sentence(rpm: f64, gamma: f64, r: &DriveFloquetResult) -> Strin
 
 /// The mesh phases `clear` (a subset of the grid `grid`, both ascending) as intervals of
 /// consecutive grid phases: "γ ∈ [0.00, 0.99]", "γ ∈ [0.00, 0.12] ∪ [0.40, 0.99]", a
-/// lone phase as "γ = 0.40". Decimals as the grid step needs (0.01 → 2).
+/// lone phase as "γ = 0.40". Decimals as the grid needs (0.01 → 2, 0.125 → 3).
 pub fn phase_intervals(clear: &[f64], grid: &[f64]) -> String {
     let step = if grid.len() > 1 {
         (grid[grid.len() - 1] - grid[0]) / (grid.len() - 1) as f64
     } else {
         1.0
     };
-    let decimals = (-step.abs().max(1e-12).log10()).ceil().clamp(0.0, 12.0) as usize;
+    // The fewest decimals that write every grid phase exactly (0.01 → 2, 0.125 → 3), else
+    // one more than the step needs (a grid such as 1/3, 2/3).
+    let exact = |d: usize| {
+        grid.iter().all(|&g| {
+            format!("{g:.d$}")
+                .parse::<f64>()
+                .is_ok_and(|r| (r - g).abs() <= 1e-9)
+        })
+    };
+    let decimals = (0..=6)
+        .find(|&d| exact(d))
+        .unwrap_or_else(|| (-step.abs().max(1e-12).log10()).ceil().clamp(0.0, 11.0) as usize + 1);
     let f = |g: f64| format!("{g:.decimals$}");
     let index = |g: f64| grid.iter().position(|&y| y == g);
     let mut runs: Vec<(f64, f64)> = Vec::new();
@@ -818,4 +829,31 @@ fn preload_section(
         check,
         reversal,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::phase_intervals;
+
+    #[test]
+    fn clear_phases_as_intervals_of_the_grid() {
+        let grid: Vec<f64> = (0..100).map(|i| i as f64 / 100.0).collect();
+        assert_eq!(phase_intervals(&grid, &grid), "γ ∈ [0.00, 0.99]");
+        // Two runs and a lone phase: 0–0.12, 0.40 alone, 0.60–0.99.
+        let some: Vec<f64> = grid
+            .iter()
+            .copied()
+            .enumerate()
+            .filter(|(i, _)| *i <= 12 || *i == 40 || *i >= 60)
+            .map(|(_, g)| g)
+            .collect();
+        assert_eq!(
+            phase_intervals(&some, &grid),
+            "γ ∈ [0.00, 0.12] ∪ {0.40} ∪ [0.60, 0.99]"
+        );
+        assert_eq!(phase_intervals(&[0.4], &grid), "γ = 0.40");
+        // An 8-point grid (step 0.125) needs 3 decimals.
+        let g8: Vec<f64> = (0..8).map(|i| i as f64 / 8.0).collect();
+        assert_eq!(phase_intervals(&g8[2..5], &g8), "γ ∈ [0.250, 0.500]");
+    }
 }
