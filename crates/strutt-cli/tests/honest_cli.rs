@@ -337,6 +337,18 @@ fn json_outputs_hold_no_null() {
             "--out".into(),
             o("map"),
         ],
+        // κ from 0.4: the n = 1 tongue opens below the map, its tip lies outside (no `tip`).
+        vec![
+            "map".into(),
+            base.clone(),
+            "--omega".into(),
+            "0.6:2.4:8".into(),
+            "--kappa".into(),
+            "0.4:0.8:4".into(),
+            "--no-plots".into(),
+            "--out".into(),
+            o("map-tipless"),
+        ],
         vec![
             "bifurcation".into(),
             bl.clone(),

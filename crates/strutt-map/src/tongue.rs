@@ -119,7 +119,9 @@ pub struct Boundary {
     pub kind: TongueKind,
     /// Which edge.
     pub edge: Edge,
-    /// The tip (Ω*, y*) where both edges meet, if it lies inside the map.
+    /// The tip (Ω*, y*) where both edges meet, if it lies inside the map (absent from the
+    /// JSON otherwise).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub tip: Option<[f64; 2]>,
     /// Points [Ω, y], ordered from the tip outwards; each solves h_n(Ω, y) = 0 in Ω at
     /// fixed y to the trace tolerance. Only points inside the map's Ω range are kept.

@@ -757,7 +757,12 @@ fn check_folds_and_stability(
                 worst,
                 BRANCH_MATCH_TOLERANCE,
                 format!(
-                    "value_a = sweep points matched / value_b = settled period-1 points; difference = worst |A_sweep − A_branch| / peak amplitude over stable segments (at Ω = {worst_at:.4}); {} other points (not period 1 or not settled)",
+                    "value_a = sweep points matched / value_b = settled period-1 points; difference = worst |A_sweep − A_branch| / peak amplitude over stable segments ({}); {} other points (not period 1 or not settled)",
+                    if worst_at.is_finite() {
+                        format!("at Ω = {worst_at:.4}")
+                    } else {
+                        "no settled period-1 point to compare".to_string()
+                    },
                     br.points.len() - pts.len()
                 ),
             ));
