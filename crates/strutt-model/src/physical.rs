@@ -34,28 +34,28 @@ pub struct GearData {
     /// Mean mesh stiffness k_m (N/m).
     pub mesh_stiffness: f64,
     /// Stiffness variation shape (non-dimensional, mean 1).
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub stiffness: Option<MeshStiffness>,
     /// Damping ratio ζ (give this or `damping_coefficient`).
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub damping_ratio: Option<f64>,
     /// Mesh damping coefficient c (N s/m).
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub damping_coefficient: Option<f64>,
     /// Pinion torque T1 (N m); the mean mesh force is F_m = T1 / r1.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub torque: Option<f64>,
     /// Pinion speed (rpm).
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub pinion_speed_rpm: Option<f64>,
     /// STE harmonics with amplitudes E_n in metres.
     #[serde(default)]
     pub ste: Vec<Harmonic>,
     /// Backlash half-width b (m).
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub backlash: Option<f64>,
     /// Length scale l_c (m); default the static deflection F_m / k_m.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub length_scale: Option<f64>,
     /// The ISO 6336-1 intermediates (q′, c′, c_γα, ε_α) when `[gear.iso6336]` gave the mean
     /// stiffness (derived, for display; not part of the case's serialised form).
@@ -262,10 +262,21 @@ impl TryFrom<GearInput> for GearData {
                     k_max.is_some() || k_min.is_some(),
                 ];
                 if given.iter().filter(|&&b| b).count() != 1 {
+                    let names: Vec<&str> = ["stiffness_ratio", "variation_pp", "k_max/k_min"]
+                        .iter()
+                        .zip(given)
+                        .filter(|(_, g)| *g)
+                        .map(|(n, _)| *n)
+                        .collect();
                     return Err(ModelError::OutOfRange {
                         field: f.into(),
-                        value: "a rectangular stiffness".into(),
-                        allowed: "given by exactly one of stiffness_ratio, variation_pp (%), or k_max with k_min (N/m)".into(),
+                        value: if names.is_empty() {
+                            "none of them".into()
+                        } else {
+                            format!("{} (both given)", names.join(" and "))
+                        },
+                        allowed: "one of stiffness_ratio, variation_pp (%), k_max with k_min (N/m)"
+                            .into(),
                     });
                 }
                 let r = if let Some(r) = stiffness_ratio {
@@ -387,9 +398,11 @@ pub struct Conversion {
     pub ratio: f64,
     /// Mean mesh stiffness (N/m).
     pub mesh_stiffness: f64,
-    /// Mean mesh force F_m (N), if the torque is given.
+    /// Mean mesh force F_m (N), if the torque is given (absent otherwise).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mean_force: Option<f64>,
-    /// Length scale l_c (m), if determined.
+    /// Length scale l_c (m), if determined (absent otherwise).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub length_scale: Option<f64>,
 }
 

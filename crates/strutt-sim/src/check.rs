@@ -122,9 +122,13 @@ pub struct CheckOptions {
     /// Ω values of check (a) (empty: the case's Ω, 1 and 2: the operating point and the
     /// centres of the first two instability tongues).
     pub floquet_omegas: Vec<f64>,
-    /// Ω of check (b) (default: the case's Ω).
+    /// Ω of check (b) (default: the case's Ω; absent from the JSON then — the report's
+    /// `orbit_omega` gives the Ω used).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub orbit_omega: Option<f64>,
-    /// Ω window of checks (c), (d) (default [0.6, 1.4]).
+    /// Ω window of checks (c), (d) (default [0.6, 1.4]; the report's `window` gives the one
+    /// used).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub window: Option<(f64, f64)>,
     /// Sweep grid points over the window (default 57).
     pub sweep_points: usize,
@@ -382,8 +386,12 @@ fn check_growth(
             },
             0.0,
             format!(
-                "values: stable; Floquet {:?}, RK4 {} (σ = {sigma:.4e}){}",
-                fr.verdict,
+                "values: stable; Floquet {}, RK4 {} (σ = {sigma:.4e}){}",
+                match fr.verdict {
+                    strutt_floquet::Verdict::Stable => "stable",
+                    strutt_floquet::Verdict::Marginal => "marginal",
+                    strutt_floquet::Verdict::Unstable => "unstable",
+                },
                 if sim_stable { "decays" } else { "grows" },
                 if marginal {
                     "; marginal point: agreement not required"
@@ -468,8 +476,15 @@ fn check_orbits(params: &Params, omega: f64, rows: &mut Vec<CheckRow>) -> Result
         d1,
         tol_hb,
         format!(
-            "amplitudes (half peak-to-peak); difference = max |x_HB − x_RK4| over a period / amplitude; H = {}, truncation estimate {:.2e}; RK4 from the HB state + {ORBIT_PERTURBATION} × amplitude, settled after {} periods ({:?})",
-            hb.harmonics, trunc, long.transient_periods, long.outcome
+            "amplitudes (half peak-to-peak); difference = max |x_HB − x_RK4| over a period / amplitude; H = {}, truncation estimate {:.2e}; RK4 from the HB state + {ORBIT_PERTURBATION} × amplitude, settled after {} periods ({})",
+            hb.harmonics,
+            trunc,
+            long.transient_periods,
+            match long.outcome {
+                crate::sweep::PointOutcome::Settled => "settled",
+                crate::sweep::PointOutcome::NotSettled => "NOT settled",
+                crate::sweep::PointOutcome::Diverged => "DIVERGED",
+            }
         ),
     ));
     let d2 = max_diff(&hb_orbit(&sh_orbit)?, &sh_orbit) / amp;
@@ -583,7 +598,7 @@ fn check_folds_and_stability(
         },
         0.0,
         format!(
-            "values: complete; HB {:?} (H = {}), shooting {:?}",
+            "values: complete; HB {} (H = {}), shooting {}",
             hb.outcome, hb.harmonics, sh.outcome
         ),
     ));
@@ -742,7 +757,12 @@ fn check_folds_and_stability(
                 worst,
                 BRANCH_MATCH_TOLERANCE,
                 format!(
-                    "value_a = sweep points matched / value_b = settled period-1 points; difference = worst |A_sweep − A_branch| / peak amplitude over stable segments (at Ω = {worst_at:.4}); {} other points (not period 1 or not settled)",
+                    "value_a = sweep points matched / value_b = settled period-1 points; difference = worst |A_sweep − A_branch| / peak amplitude over stable segments ({}); {} other points (not period 1 or not settled)",
+                    if worst_at.is_finite() {
+                        format!("at Ω = {worst_at:.4}")
+                    } else {
+                        "no settled period-1 point to compare".to_string()
+                    },
                     br.points.len() - pts.len()
                 ),
             ));

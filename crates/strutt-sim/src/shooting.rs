@@ -97,7 +97,9 @@ pub enum ShootingError {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ShootingOptions {
-    /// RK4 steps per excitation period (default: ≥ 400 per natural period, ≥ 64 per period).
+    /// RK4 steps per excitation period (default: ≥ 400 per natural period, ≥ 64 per period;
+    /// absent from the JSON then).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub steps_per_period: Option<usize>,
     /// Newton tolerance ‖R‖∞ ≤ tol · (1 + ‖y₀‖∞) (default 1e-11).
     pub tolerance: f64,
@@ -411,7 +413,7 @@ fn orbit_from_map(
         mean: pm.mean,
         rms: pm.rms,
         amplitude: 0.5 * (pm.max - pm.min),
-        contact: contact_state(params.backlash, pm.min, pm.work.crossings),
+        contact: contact_state(params.backlash, pm.min),
         stable: fr.verdict == Verdict::Stable,
         multipliers: fr.multipliers.clone(),
         spectral_radius: fr.spectral_radius,

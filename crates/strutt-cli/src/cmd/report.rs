@@ -19,8 +19,12 @@ use strutt_report::ReportError;
 /// range (the curve `strutt frc` traces, with rpm, Hz, µm, N and K_v columns when the case
 /// has gear data) as DIR/tables/steady_range.csv. Default DIR: reports/out/<case name>/.
 ///
-/// Exit codes: 0 the report is written and every cross-check row passes; 1 the report is
-/// written but a cross-check failed (its summary says which); 2 bad input (nothing written);
+/// A `[drive]` case gets the whole-drive report instead (statics, modes, Campbell, the
+/// (speed, mesh phase) map, the pre-load section with its margin check, the reversal).
+///
+/// Exit codes: 0 the report is written and every cross-check row passes (a drive: its
+/// pre-load margin check passes); 1 the report is written but a cross-check (a drive: the
+/// margin check) failed — its summary and stderr say which; 2 bad input (nothing written);
 /// 3 a numerical or I/O failure.
 #[derive(Debug, clap::Args)]
 pub struct Args {
