@@ -279,3 +279,31 @@ fn reverse_windup_of_an_under_preloaded_drive() {
     eprintln!("windup {w} arcsec vs hand {hand}");
     assert!((w / hand - 1.0).abs() < 1e-9);
 }
+
+/// A load reversed beyond the pre-load (T_L = −1601 N m, past the −1600 N m at which mesh A
+/// lets go) opens mesh A at rest: mesh B carries the load, so K_v is taken on B. It was
+/// max F_A / static F_A = x / 0 (exit 3, "non-finite response"). Checked against the
+/// definition on the JSON's own forces (same numbers: tolerance 1e-12 relative) and against
+/// the statics (F_A = 0; F_B = T_L / R_G, the whole load on one mesh, 1e-9).
+#[test]
+fn reversed_load_takes_the_dynamic_factor_on_mesh_b() {
+    let p = variant(
+        "reversed",
+        &[("load_torque = 1000.0", "load_torque = -1601.0")],
+    );
+    let v = json(&["response", p.to_str().unwrap(), "--json"]);
+    let r = &v["response"];
+    assert_eq!(r["loaded_mesh"], "B");
+    let st = [
+        r["static_force"][0].as_f64().unwrap(),
+        r["static_force"][1].as_f64().unwrap(),
+    ];
+    assert_eq!(st[0], 0.0);
+    let r_g = 0.5 * 6e-3 * 192.0 * 20f64.to_radians().cos();
+    assert!((st[1] / (1601.0 / r_g) - 1.0).abs() < 1e-9, "{st:?}");
+    let kv = r["dynamic_factor"].as_f64().unwrap();
+    let fmax = r["force"][1]["max"].as_f64().unwrap();
+    assert!((kv / (fmax / st[1]) - 1.0).abs() < 1e-12 && kv.is_finite() && kv >= 1.0);
+    let h = v["headline"]["dynamic_factor"].as_f64().unwrap();
+    assert!(h.is_finite() && h >= 1.0, "{h}");
+}

@@ -897,8 +897,11 @@ pub struct DriveResponse {
     pub force: [Stats; 2],
     /// Static mesh forces at mean stiffness, both in contact (N).
     pub static_force: [f64; 2],
-    /// Dynamic factor K_v = max F_A / static F_A.
+    /// Dynamic factor K_v = max F / static F of the loaded mesh ([`Self::loaded_mesh`]).
     pub dynamic_factor: f64,
+    /// The mesh K_v refers to: the one with the larger static force ('A', or 'B' when the
+    /// load torque is reversed far enough to open mesh A at rest).
+    pub loaded_mesh: char,
     /// Bull-gear position error φ_G (arcsec) over the period (includes the static windup).
     pub position_error_arcsec: Stats,
     /// Its peak-to-peak (arcsec).
@@ -1188,7 +1191,8 @@ impl PeriodicParts<'_> {
             preload_torque: tp,
             force,
             static_force: st,
-            dynamic_factor: force[0].max / st[0],
+            dynamic_factor: force[loaded_index(st)].max / st[loaded_index(st)],
+            loaded_mesh: ['A', 'B'][loaded_index(st)],
             position_error_arcsec: pe,
             position_error_ptp_arcsec: pe.max - pe.min,
             both_closed: closed,
@@ -1562,4 +1566,14 @@ pub fn preload_check(
         min_ratio,
         shortfalls,
     })
+}
+/// The loaded mesh of a drive: the one with the larger static force (index 0 = A, 1 = B).
+/// Mesh A carries the load for a positive load torque; a reversed load beyond the pre-load
+/// opens A at rest and B carries it, so the dynamic factor is taken on B.
+pub fn loaded_index(static_force: [f64; 2]) -> usize {
+    if static_force[1] > static_force[0] {
+        1
+    } else {
+        0
+    }
 }

@@ -51,7 +51,7 @@ pub struct Headline {
     pub source: &'static str,
     /// Mesh forces F_A, F_B over the period (N).
     pub force: [Stats; 2],
-    /// K_v = max F_A / static F_A (static force of the static contact state).
+    /// K_v = max F / static F of the loaded mesh (static force of the static contact state).
     pub dynamic_factor: f64,
     /// Bull-gear position error (arcsec).
     pub position_error_arcsec: Stats,
@@ -66,7 +66,7 @@ pub struct Headline {
 pub fn nonlinear_headline(
     model: &strutt_model::DriveModel,
     s: &strutt_sim::drive_contact::ShootResult,
-    static_fa: f64,
+    static_force: [f64; 2],
 ) -> Headline {
     use strutt_sim::drive_contact::{ConstantSpeed, DriveContact, run as run_nl};
     let t = 60.0 / (model.pinion_teeth as f64 * s.rpm);
@@ -100,7 +100,10 @@ pub fn nonlinear_headline(
     let pe = stats(&mut h.position_error_arcsec[..m].iter().copied());
     Headline {
         source: "nonlinear_orbit",
-        dynamic_factor: force[0].max / static_fa,
+        dynamic_factor: {
+            let lm = strutt_sim::drive_forced::loaded_index(static_force);
+            force[lm].max / static_force[lm]
+        },
         force,
         position_error_ptp_arcsec: pe.max - pe.min,
         position_error_arcsec: pe,
@@ -195,7 +198,7 @@ pub fn run(dc: DriveCase, args: &CaseArgs, samples: usize, json: bool) -> Result
         Some(s)
     };
     let headline = match &nonlinear {
-        Some(s) => nonlinear_headline(&model, s, r.static_force[0]),
+        Some(s) => nonlinear_headline(&model, s, r.static_force),
         None => Headline {
             source: if stab.unstable() {
                 "linear_unstable"
@@ -317,9 +320,10 @@ fn headline_text(
     }
     let _ = writeln!(
         s,
-        "  K_v = max F_A / static F_A ({} N) = {}",
-        sig4(r.static_force[0]),
-        sig4(h.dynamic_factor)
+        "  K_v = max F_{m} / static F_{m} ({} N) = {}",
+        sig4(r.static_force[strutt_sim::drive_forced::loaded_index(r.static_force)]),
+        sig4(h.dynamic_factor),
+        m = r.loaded_mesh
     );
     let _ = writeln!(
         s,
@@ -385,8 +389,9 @@ fn table(r: &DriveResponse) -> String {
     }
     let _ = writeln!(
         s,
-        "  dynamic factor K_v = max F_A / static F_A = {}",
-        sig4(r.dynamic_factor)
+        "  dynamic factor K_v = max F_{m} / static F_{m} = {}",
+        sig4(r.dynamic_factor),
+        m = r.loaded_mesh
     );
     let pe = &r.position_error_arcsec;
     let _ = writeln!(
