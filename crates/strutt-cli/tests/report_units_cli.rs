@@ -352,6 +352,11 @@ fn report_text_has_no_debug_output_or_long_numbers() {
             panic!("{file}: report.md prints {n}");
         }
         assert!(md.contains("Traced tongues: every tongue n = 1–"), "{file}");
+        // A report that exits 0 holds no null in its results.json (an absent optional
+        // field is left out, as in every other command's JSON).
+        let json = std::fs::read_to_string(report(file).join("results.json")).unwrap();
+        let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+        assert!(!has_null(&v), "{file}: results.json holds a null");
     }
     assert_eq!(
         long_number("κ₁ = 0.151385326193533"),
@@ -363,4 +368,13 @@ fn report_text_has_no_debug_output_or_long_numbers() {
     assert!(md.contains("### Δk_pp = 40.00 % (the study's largest)"));
     assert!(md.contains("at Δk_pp = 0 % and 0.6558 (11.40 µm) at Δk_pp = 40.00 %"));
     assert!(!md.contains("κ = 0.4000"));
+}
+
+fn has_null(v: &serde_json::Value) -> bool {
+    match v {
+        serde_json::Value::Null => true,
+        serde_json::Value::Array(a) => a.iter().any(has_null),
+        serde_json::Value::Object(o) => o.values().any(has_null),
+        _ => false,
+    }
 }

@@ -23,6 +23,7 @@ pub struct Results {
     /// Non-dimensional parameters of the operating point.
     pub params: Params,
     /// Physical conversion (with gear data).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub conversion: Option<Conversion>,
     /// Options of the report.
     pub options: ReportOptions,
@@ -43,6 +44,7 @@ pub struct Results {
     /// Section 8.
     pub crosscheck: CrossCheck,
     /// The margin check over the operating range (as `strutt margin`).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub margin: Option<MarginReport>,
     /// Section 9.
     pub findings: Vec<Finding>,
@@ -61,6 +63,7 @@ pub struct ReportOptions {
     /// κ values of the stiffness study.
     pub kappa_values: Vec<f64>,
     /// Backlash b̄ of the conventional pair (None: section 7 skipped).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub backlash: Option<f64>,
     /// Ω × κ map grid (n_Ω, n_κ).
     pub map_omega_kappa: (usize, usize),
@@ -101,18 +104,23 @@ pub struct Drive {
     /// Whether the n² factor changes anything for this case (some STE order > 1).
     pub n_squared_matters: bool,
     /// The gear data, if given.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub gear: Option<GearData>,
     /// Conversion table rows (quantity, symbol, value, unit).
     pub conversion_table: Vec<(String, String, f64, String)>,
     /// Mesh frequency at the operating point (Hz).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub mesh_hz: Option<f64>,
     /// Pinion speed at the operating point (rpm).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub pinion_rpm: Option<f64>,
     /// Bull-gear speed at the operating point (rpm).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub gear_rpm: Option<f64>,
     /// Operating range.
     pub range: OperatingRange,
     /// Mesh frequencies of the range ends (Hz).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub range_mesh_hz: Option<[f64; 2]>,
 }
 
@@ -182,6 +190,7 @@ pub struct Settling {
     /// Band as a fraction of the steady peak-to-peak.
     pub fraction: f64,
     /// Settling time (None: not settled).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub time: Option<f64>,
 }
 
@@ -197,6 +206,7 @@ pub struct TimeResponse {
     /// Initial state.
     pub initial: [f64; 2],
     /// Settling time with the case's band.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub settling_time: Option<f64>,
     /// The band.
     pub settle_fraction: f64,
@@ -205,6 +215,7 @@ pub struct TimeResponse {
     /// Settling times for other bands (1 %, 2 %, 5 %).
     pub settling_bands: Vec<Settling>,
     /// Envelope estimate τ = ln(|x(0) − x_p(0)| / band) / ζ of the free-vibration decay.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub envelope_estimate: Option<f64>,
     /// Last two periods agree.
     pub settled: bool,
@@ -439,8 +450,10 @@ impl CampbellSection {
 #[derive(Debug, Clone, Serialize)]
 pub struct SteadyState {
     /// HB at the operating point.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub hb: Option<HbPoint>,
     /// |HB − RK4| / RK4 of the peak-to-peak.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub hb_vs_rk4_peak_to_peak: Option<f64>,
     /// Mesh-force statistics of the RK4 run's last period, F / (k_m l_c).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -453,6 +466,7 @@ pub struct SteadyState {
     /// The points of `range_curve` that could not be computed, with the reason.
     pub range_failures: Vec<CurvePoint>,
     /// Largest amplitude over the range: from `range_response`, refined between its points.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub range_max: Option<RangeMax>,
     /// The frequency-response curve over the operating range, as `strutt frc` traces it
     /// (also written as tables/steady_range.csv).
@@ -468,6 +482,7 @@ pub struct StudyRow {
     /// ζ or κ.
     pub value: f64,
     /// Settling time (case band).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub settling_time: Option<f64>,
     /// Steady half peak-to-peak (RK4).
     pub steady_amplitude: f64,
@@ -536,12 +551,16 @@ pub struct BacklashComparison {
     /// Ω intervals where the curve's orbits lose contact.
     pub contact_loss: Vec<[f64; 2]>,
     /// Peak amplitude with backlash and its Ω.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub peak: Option<CurvePoint>,
     /// Peak amplitude of the zero-backlash curve and its Ω.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub peak_zero_backlash: Option<CurvePoint>,
     /// At the operating point with backlash: min x − b̄ (> 0: the teeth never separate).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub operating_contact_clearance: Option<f64>,
     /// Bifurcation diagram summary (if computed).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub bifurcation: Option<BifurcationSummary>,
 }
 
@@ -566,8 +585,10 @@ pub struct BifurcationSummary {
 #[derive(Debug, Clone, Serialize)]
 pub struct Backlash {
     /// The comparison, if configured and computed.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub comparison: Option<BacklashComparison>,
     /// Why not, otherwise.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub skipped: Option<String>,
 }
 
@@ -577,10 +598,13 @@ pub struct CrossCheck {
     /// The check table (rows of quantity, value A, value B, difference, tolerance, pass).
     pub rows: Vec<Vec<String>>,
     /// All pass.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub pass: Option<bool>,
     /// Why it is empty.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub skipped: Option<String>,
     /// The full check report as JSON (from `strutt_sim::check`).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub report: Option<serde_json::Value>,
 }
 
