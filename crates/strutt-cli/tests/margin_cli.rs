@@ -48,10 +48,15 @@ fn margin_text_uses_four_figures_and_percent() {
     for line in text.lines() {
         assert!(max_digits(line) <= 5, "too many digits: {line}");
     }
-    // The tongue list names every tongue 5 … 28 with its centre in rpm.
-    for n in 5..=28 {
+    // The tongue list names every tongue 5 … 28 with its centre in rpm: 5 … 21 open below
+    // the searched limit, each on its line; 22 … 28 do not, one line for the run.
+    for n in 5..=21 {
         assert!(text.contains(&format!("n = {n:<3}")), "n = {n} missing");
     }
+    assert!(
+        text.contains("n = 22–28  none opens up to Δk_pp = 166.7 %"),
+        "{text}"
+    );
 }
 
 fn check_speeds(v: &serde_json::Value, path: &str, conv: (f64, f64), checked: &mut usize) {
@@ -148,4 +153,38 @@ fn margin_json_has_rpm_and_hz_beside_every_omega() {
         check_speeds(&v[key], key, (omega_n, z1), &mut checked);
     }
     assert!(checked > 100, "{checked}");
+}
+
+/// The article's baseline (cosine κ = 0.1, 30–100 rpm) has ~170 tongue centres in its range,
+/// none of which opens up to κ = 1: they are one line in the text (each stays in the JSON),
+/// and the JSON count matches the orders the line names.
+#[test]
+fn closed_tongues_are_one_line_in_the_text() {
+    let run = |json: bool| {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_strutt"));
+        c.arg("margin")
+            .arg(repo().join("reports/cases/baseline.toml"));
+        if json {
+            c.arg("--json");
+        }
+        let out = c.output().unwrap();
+        assert_eq!(out.status.code(), Some(0));
+        String::from_utf8_lossy(&out.stdout).into_owned()
+    };
+    let text = run(false);
+    let lines: Vec<&str> = text
+        .lines()
+        .filter(|l| l.contains("none opens up to κ = 1.000"))
+        .collect();
+    assert_eq!(lines.len(), 1, "{text}");
+    assert!(text.lines().count() < 40, "{text}");
+    let v: serde_json::Value = serde_json::from_str(&run(true)).unwrap();
+    let tongues = v["tongues"].as_array().expect("tongues in the JSON");
+    let orders: Vec<u64> = tongues
+        .iter()
+        .map(|t| t["order"].as_u64().unwrap())
+        .collect();
+    let (lo, hi) = (orders.iter().min().unwrap(), orders.iter().max().unwrap());
+    assert!(lines[0].contains(&format!("n = {lo}–{hi}")), "{}", lines[0]);
+    assert_eq!(orders.len() as u64, hi - lo + 1);
 }

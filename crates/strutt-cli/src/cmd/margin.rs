@@ -253,7 +253,37 @@ fn table(case: &strutt_model::Case, m: &MarginReport) -> String {
             s,
             "tongues in the range (centre 2/n or tip inside): n, type, centre Ω (rpm, Hz), tip Ω (rpm), critical {k}, headroom, ζ*, ζ/ζ*"
         );
-        for t in &m.tongues {
+        // Tongues that do not open up to the searched limit say nothing each: a run of them
+        // is one line (all of them are in the JSON).
+        let closed =
+            |t: &strutt_report::margin::TongueMargin| t.critical.is_none() && t.tip_omega.is_none();
+        let mut i = 0;
+        while i < m.tongues.len() {
+            let t = &m.tongues[i];
+            let mut j = i;
+            while j + 1 < m.tongues.len() && closed(&m.tongues[j + 1]) && closed(t) {
+                j += 1;
+            }
+            if j > i + 1 {
+                let (a, b) = (&m.tongues[i], &m.tongues[j]);
+                let _ = writeln!(
+                    s,
+                    "  n = {}–{}  none opens up to {k} = {} (the searched limit); centres Ω = {}–{}{}",
+                    a.order.min(b.order),
+                    a.order.max(b.order),
+                    v.val(m.variation_max),
+                    sig4(a.centre_omega.min(b.centre_omega)),
+                    sig4(a.centre_omega.max(b.centre_omega)),
+                    match (a.centre_rpm, b.centre_rpm) {
+                        (Some(x), Some(y)) =>
+                            format!(" ({}–{} rpm)", sig4(x.min(y)), sig4(x.max(y))),
+                        _ => String::new(),
+                    }
+                );
+                i = j + 1;
+                continue;
+            }
+            i += 1;
             let _ = writeln!(
                 s,
                 "  n = {:<3} {:<7} Ω = {}{}  tip {}{}  critical {}  headroom {}  ζ* {}  ζ/ζ* {}",
