@@ -33,7 +33,8 @@ Whole drive ([drive] case): the periodic forced response of the three-inertia dr
 contact state its statics give (both meshes when the pre-load holds the load; when mesh B
 is open at rest it carries no stiffness, damping or STE, and every output says so), solved exactly over one mesh period (y₀ = (I − Φ)⁻¹ y_p(T), Φ and
 y_p by classic RK4 at h·ω_max = 0.05): F_A(t), F_B(t) (N) min/mean/max against their static
-values, the dynamic factor K_v = max F_A / static F_A, the bull-gear position error φ_G
+values, the dynamic factor K_v = max F / static F of the loaded mesh (A; B when a reversed
+load opens A at rest), the bull-gear position error φ_G
 (arcsec, including the static windup) and its peak-to-peak, whether both meshes stay closed,
 and the pre-load this speed needs (see `strutt preload`). Speed from --rpm (pinion rpm),
 --omega or [drive] pinion_speed_rpm; --kappa sets κ of cosine meshes. --json adds the orbit
@@ -175,10 +176,17 @@ pub(crate) fn truncation_exit(
 fn table(name: &str, p: &strutt_model::Params, r: &PeriodicResponse) -> String {
     use std::fmt::Write;
     let mut s = String::new();
+    use strutt_model::view::sig4;
+    let method = match r.method {
+        // The exact flow has no truncation: no harmonic count to state.
+        strutt_hb::SolverMethod::PiecewiseExact => String::new(),
+        strutt_hb::SolverMethod::HarmonicBalance => format!("   H = {}", r.harmonics),
+    };
     let _ = writeln!(
         s,
-        "case: {name}   Ω = {}   b = {}   H = {}",
-        r.omega, p.backlash, r.harmonics
+        "case: {name}   Ω = {}   b = {}{method}",
+        sig4(r.omega),
+        sig4(p.backlash)
     );
     let _ = writeln!(
         s,

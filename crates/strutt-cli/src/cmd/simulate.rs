@@ -261,11 +261,11 @@ pub fn run(args: Args) -> Result<u8, CliError> {
     println!(
         "case: {}   ζ = {}  Ω = {}  κ₁ = {}  F̄ = {}  b̄ = {}",
         case.name,
-        case.params.zeta,
-        case.params.omega,
-        case.params.stiffness.kappa1(),
-        case.params.fbar,
-        case.params.backlash
+        strutt_model::view::sig4(case.params.zeta),
+        strutt_model::view::sig4(case.params.omega),
+        strutt_model::view::sig4(case.params.stiffness.kappa1()),
+        strutt_model::view::sig4(case.params.fbar),
+        strutt_model::view::sig4(case.params.backlash)
     );
     println!(
         "RK4: step {:.6} ({} per period T = {:.4}), τ_end = {:.2}, {} steps, {} kink crossings",
