@@ -1,41 +1,11 @@
 //! Whole-drive commands end to end: `strutt modes`, `strutt floquet` on a [drive] case,
 //! bad input (exit 2 naming the key), the mesh-B-open finding.
+mod common;
+use common::{DUAL_PINION as CASE, json, run};
 use std::path::PathBuf;
-use std::process::Command;
-
-const CASE: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/../../reports/cases/dual_pinion.toml"
-);
-
-fn run(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_strutt"))
-        .args(args)
-        .output()
-        .expect("run strutt")
-}
-
-fn json(args: &[&str]) -> serde_json::Value {
-    let out = run(args);
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let text = String::from_utf8_lossy(&out.stdout);
-    assert!(!text.contains("null"), "null in output");
-    serde_json::from_str(&text).expect("valid JSON")
-}
 
 fn variant(name: &str, from: &str, to: &str) -> PathBuf {
-    let text = std::fs::read_to_string(CASE).unwrap();
-    assert!(text.contains(from), "{from}");
-    let dir = std::env::temp_dir().join(format!("strutt-drive-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let p = dir.join(format!("{name}.toml"));
-    std::fs::write(&p, text.replacen(from, to, 1)).unwrap();
-    p
+    common::variant("strutt-drive-cli", name, &[(from, to)])
 }
 
 #[test]

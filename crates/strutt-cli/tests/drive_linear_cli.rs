@@ -1,51 +1,16 @@
 //! The whole-drive linear tools end to end: instability of the linear orbit in margin / frc /
 //! response, the static contact state of an under-pre-loaded drive, the nonlinear headline
 //! when contact is lost, the settled check of `simulate`, the windup of `reverse`.
+mod common;
+use common::{DUAL_PINION as CASE, json, run};
 use std::path::PathBuf;
-use std::process::Command;
-
-const CASE: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/../../reports/cases/dual_pinion.toml"
-);
-
-fn run(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_strutt"))
-        .args(args)
-        .output()
-        .expect("run strutt")
-}
 
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("strutt-drivelin-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
-
-fn json(args: &[&str]) -> serde_json::Value {
-    let out = run(args);
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let text = String::from_utf8_lossy(&out.stdout);
-    assert!(!text.contains("null"), "null in output");
-    serde_json::from_str(&text).expect("valid JSON")
+    common::tmp("strutt-drivelin-cli", name)
 }
 
 fn variant(name: &str, edits: &[(&str, &str)]) -> PathBuf {
-    let mut text = std::fs::read_to_string(CASE).unwrap();
-    for (from, to) in edits {
-        assert!(text.contains(from), "{from}");
-        text = text.replacen(from, to, 1);
-    }
-    let dir = tmp(&format!("case-{name}")); // one per variant: tests run concurrently
-    std::fs::create_dir_all(&dir).unwrap();
-    let p = dir.join(format!("{name}.toml"));
-    std::fs::write(&p, text).unwrap();
-    p
+    common::variant("strutt-drivelin-cli", name, edits)
 }
 
 const WEAK: (&str, &str) = ("preload_torque = 100.0", "preload_torque = 40.0");

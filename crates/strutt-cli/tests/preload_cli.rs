@@ -1,48 +1,15 @@
 //! Issue 12 commands end to end on the shipped drive: `response`, `frc`, `preload`,
 //! `margin`, `simulate`, `reverse`; exit codes, determinism, bad input.
+mod common;
+use common::{DUAL_PINION as CASE, json, run};
 use std::path::PathBuf;
-use std::process::Command;
-
-const CASE: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/../../reports/cases/dual_pinion.toml"
-);
-
-fn run(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_strutt"))
-        .args(args)
-        .output()
-        .expect("run strutt")
-}
 
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("strutt-preload-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
-
-fn json(args: &[&str]) -> serde_json::Value {
-    let out = run(args);
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let text = String::from_utf8_lossy(&out.stdout);
-    assert!(!text.contains("null"), "null in output");
-    serde_json::from_str(&text).expect("valid JSON")
+    common::tmp("strutt-preload-cli", name)
 }
 
 fn variant(name: &str, from: &str, to: &str) -> PathBuf {
-    let text = std::fs::read_to_string(CASE).unwrap();
-    assert!(text.contains(from), "{from}");
-    // One directory per variant: `tmp` empties its directory, and tests run concurrently.
-    let dir = tmp(&format!("case-{name}"));
-    std::fs::create_dir_all(&dir).unwrap();
-    let p = dir.join(format!("{name}.toml"));
-    std::fs::write(&p, text.replacen(from, to, 1)).unwrap();
-    p
+    common::variant("strutt-preload-cli", name, &[(from, to)])
 }
 
 #[test]
