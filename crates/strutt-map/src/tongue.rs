@@ -686,6 +686,12 @@ fn edge_root(
     tol: f64,
 ) -> Option<f64> {
     let (mut x_in, mut h_in) = interior;
+    // An interior point already at or beyond the limit (a lightly damped tongue that leans
+    // past its ridge's bracket): the clamp below would pin x there and the outward walk
+    // would never reach the limit — not resolved here.
+    if (interior.0 - limit) * dir >= 0.0 {
+        return None;
+    }
     let clamp = |x: f64| {
         if dir < 0.0 {
             x.max(limit).min(interior.0)
@@ -723,7 +729,12 @@ fn edge_root(
         }
         x_in = x;
         h_in = hx;
-        x = clamp(x + dir * step);
+        let next = clamp(x + dir * step);
+        if next == x {
+            // The step no longer moves x (below its ulp): no root found before the limit.
+            return None;
+        }
+        x = next;
         step *= 2.0;
     }
 }

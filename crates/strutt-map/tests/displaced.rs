@@ -280,3 +280,49 @@ fn undamped_tongues_touch_zero_at_their_centres() {
         );
     }
 }
+
+/// A lightly damped rectangular mesh (ε_α = 1.55, k_s/k_d = 0.7357, i.e. 30 % peak-to-peak;
+/// the 23/71 spur pair of a user trial) over the window `strutt margin` searches for its
+/// 800–4500 rpm range (Ω ∈ [0.0365, 4], variation up to 181.8 %), at ζ = 0.001 and ζ = 0:
+/// some tongues lean so far that the midpoint of their previous edges lies beyond the
+/// bracket of the ridge, where the outward edge walk was clamped in place and never
+/// returned (`strutt margin` did not finish in 10 minutes). Now such an edge is "not
+/// resolved" at that y, the tracer finishes, and every tongue of the window still opens
+/// (undamped: at its origin, variation 0). Work bounded: measured 309 856 evaluations at
+/// ζ = 0.001 and 451 908 at ζ = 0 (54 tongues each); bound 10⁶.
+#[test]
+fn lightly_damped_leaning_tongues_finish() {
+    for zeta in [0.001, 0.0] {
+        let mut p = spur(zeta);
+        p.stiffness = MeshStiffness::Rectangular {
+            contact_ratio: 1.55,
+            stiffness_ratio: 0.835 / 1.135,
+            phase: 0.0,
+        };
+        let spec = MapSpec::omega_kappa(
+            Axis {
+                min: 0.0365,
+                max: 4.0,
+                n: 4,
+            },
+            Axis {
+                min: 0.0,
+                max: 1.818,
+                n: 4,
+            },
+            p,
+        );
+        let t = trace_tongues(&spec).unwrap();
+        eprintln!(
+            "ζ = {zeta}: {} evaluations, {} tongues open, closed {:?}",
+            t.evaluations,
+            t.critical.len(),
+            t.closed
+        );
+        assert!(t.evaluations < 1_000_000, "{} evaluations", t.evaluations);
+        if zeta == 0.0 {
+            assert!(t.critical.iter().all(|c| c.y == 0.0));
+        }
+        assert!(!t.critical.is_empty());
+    }
+}
