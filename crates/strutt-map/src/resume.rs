@@ -20,6 +20,19 @@ use std::path::Path;
 
 /// Default name of the progress directory inside a map's output directory.
 pub const PROGRESS_DIR: &str = ".progress";
+
+/// The progress directory of a map written to `out_dir`: `OUT/.progress` for a whole map,
+/// `OUT/.progress-shard-K-of-N` for shard K of N (shards may share an output directory).
+pub fn progress_dir(out_dir: &Path, shard: Option<crate::shard::ShardId>) -> std::path::PathBuf {
+    match shard {
+        Some(id) => out_dir.join(format!(
+            "{}-{}",
+            PROGRESS_DIR,
+            crate::shard::shard_file_name(id.k, id.n).trim_end_matches(".shard")
+        )),
+        None => out_dir.join(PROGRESS_DIR),
+    }
+}
 /// Extension of chunk files.
 pub const CHUNK_EXT: &str = "chunk";
 /// Default number of chunks of a run: fine enough that an interrupt loses little and that

@@ -505,17 +505,11 @@ pub fn run(args: Args) -> Result<u8, CliError> {
         .unwrap_or_else(|| default_out(&prepared.case, "map"));
     let cost = CostModel::default();
     let points = spec.x.n * spec.y.n;
-    let (range, progress_dir) = match args.shard {
-        Some(id) => (
-            shard::shard_range(spec, id, &cost).map_err(shard_error)?,
-            out_dir.join(format!(
-                "{}-{}",
-                resume::PROGRESS_DIR,
-                shard::shard_file_name(id.k, id.n).trim_end_matches(".shard")
-            )),
-        ),
-        None => (0..points, out_dir.join(resume::PROGRESS_DIR)),
+    let range = match args.shard {
+        Some(id) => shard::shard_range(spec, id, &cost).map_err(shard_error)?,
+        None => 0..points,
     };
+    let progress_dir = resume::progress_dir(&out_dir, args.shard);
     let checkpoint = (!args.no_resume).then_some(Checkpoint {
         dir: &progress_dir,
         identity: &prepared.identity,

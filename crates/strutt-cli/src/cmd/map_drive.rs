@@ -262,17 +262,11 @@ pub fn run(case: DriveCase, a: DriveMapArgs) -> Result<u8, CliError> {
         .clone()
         .unwrap_or_else(|| crate::common::default_out_named(&prep.case.name, "map"));
     let rows = computed_rows(spec).len();
-    let (range, progress_dir) = match a.shard {
-        Some(id) => (
-            drive_shard::shard_range(spec, id).map_err(shard_error)?,
-            out_dir.join(format!(
-                "{}-{}",
-                resume::PROGRESS_DIR,
-                shard::shard_file_name(id.k, id.n).trim_end_matches(".shard")
-            )),
-        ),
-        None => (0..rows, out_dir.join(resume::PROGRESS_DIR)),
+    let range = match a.shard {
+        Some(id) => drive_shard::shard_range(spec, id).map_err(shard_error)?,
+        None => 0..rows,
     };
+    let progress_dir = resume::progress_dir(&out_dir, a.shard);
     let checkpoint = (!a.no_resume).then_some(Checkpoint {
         dir: &progress_dir,
         identity: &prep.identity,
