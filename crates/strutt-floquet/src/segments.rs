@@ -65,6 +65,12 @@ impl<'a> Stiff<'a> {
                     }
                 }
             }
+            // The tabulated shape as its kept Fourier series (the first ⌊N/2⌋ harmonics).
+            MeshStiffness::Tabulated(t) if !t.cached_harmonics().is_empty() => Stiff::Trig {
+                omega,
+                harms: t.cached_harmonics(),
+            },
+            MeshStiffness::Tabulated(_) => constant(1.0),
             MeshStiffness::Rectangular {
                 contact_ratio,
                 stiffness_ratio,

@@ -176,6 +176,7 @@ impl PiecewiseMesh {
             MeshStiffness::Rectangular { .. } => true,
             MeshStiffness::Cosine { kappa, .. } => *kappa == 0.0,
             MeshStiffness::Fourier { harmonics } => harmonics.iter().all(|h| h.amplitude == 0.0),
+            MeshStiffness::Tabulated(t) => t.cached_harmonics().is_empty(),
         }
     }
 

@@ -39,6 +39,10 @@ pub fn peak_to_peak(s: &MeshStiffness) -> f64 {
             let (lo, hi) = fourier_extremes(s);
             hi - lo
         }
+        MeshStiffness::Tabulated(t) => {
+            let (lo, hi) = t.bounds();
+            hi - lo
+        }
     }
 }
 
@@ -65,6 +69,14 @@ pub fn kappa_axis_max(s: &MeshStiffness) -> f64 {
         MeshStiffness::Rectangular { contact_ratio, .. } => {
             // k_s = 1 − (ε − 1) y ≥ 0.
             1.0 / (contact_ratio - 1.0)
+        }
+        MeshStiffness::Tabulated(t) => {
+            let (lo, hi) = t.bounds();
+            if hi > lo && lo < 1.0 {
+                (hi - lo) / (1.0 - lo)
+            } else {
+                f64::INFINITY
+            }
         }
         MeshStiffness::Fourier { .. } => {
             let pp = peak_to_peak(s);
@@ -353,6 +365,7 @@ fn shape_name(s: &MeshStiffness) -> &'static str {
         MeshStiffness::Cosine { .. } => "cosine",
         MeshStiffness::Fourier { .. } => "Fourier",
         MeshStiffness::Rectangular { .. } => "rectangular",
+        MeshStiffness::Tabulated(_) => "tabulated",
     }
 }
 

@@ -62,7 +62,7 @@ pub fn apply(
             MeshStiffness::Cosine { phase, .. } | MeshStiffness::Rectangular { phase, .. } => {
                 *phase = value
             }
-            MeshStiffness::Fourier { .. } => {
+            MeshStiffness::Fourier { .. } | MeshStiffness::Tabulated(_) => {
                 return Err(mismatch("needs a cosine or rectangular stiffness"));
             }
         },

@@ -36,6 +36,9 @@ pub enum MeshStiffness {
         #[serde(default)]
         phase: f64,
     },
+    /// A tabulated shape: `values[i]` = k(θ_i), θ_i = 2π i / N on one mesh period (mean 1),
+    /// evaluated by periodic linear interpolation (see [`TabulatedShape`]).
+    Tabulated(TabulatedShape),
 }
 
 /// A piecewise-constant stiffness on one mesh period θ ∈ [0, 2π): `values[i]` holds on
@@ -99,6 +102,7 @@ impl MeshStiffness {
                 )?;
                 check::finite(&format!("{field}.phase"), *phase)?;
             }
+            MeshStiffness::Tabulated(t) => t.validate(field)?,
         }
         Ok(())
     }
@@ -129,6 +133,7 @@ impl MeshStiffness {
                     ks
                 }
             }
+            MeshStiffness::Tabulated(t) => t.eval(theta),
         }
     }
 
@@ -173,6 +178,7 @@ impl MeshStiffness {
                     })
                     .collect()
             }
+            MeshStiffness::Tabulated(t) => t.harmonics(n),
         }
     }
 
@@ -226,6 +232,7 @@ impl MeshStiffness {
                 .iter()
                 .all(|h| h.amplitude == 0.0 || even(h.phase)),
             MeshStiffness::Rectangular { phase, .. } => even(*phase),
+            MeshStiffness::Tabulated(t) => t.is_even(),
         }
     }
 
@@ -255,8 +262,194 @@ impl MeshStiffness {
                 let (kd, ks) = rect_levels(*contact_ratio, *stiffness_ratio);
                 (ks.min(kd), kd.max(ks))
             }
+            MeshStiffness::Tabulated(t) => t.bounds(),
         }
     }
+
+    /// The tabulated shape of the samples `raw` (any positive scale: k(θ_i) in N/m, say),
+    /// normalised to mean 1; validated with `field` as the key path.
+    pub fn tabulated(raw: &[f64], field: &str) -> Result<Self, ModelError> {
+        let t = TabulatedShape::normalised(raw, field)?;
+        Ok(MeshStiffness::Tabulated(t))
+    }
+}
+
+/// Fewest samples of a tabulated shape.
+pub const TABULATED_MIN_SAMPLES: usize = 4;
+/// Most samples of a tabulated shape (its Fourier coefficients cost O(N²) once).
+pub const TABULATED_MAX_SAMPLES: usize = 8192;
+/// Tolerance on the mean of a tabulated shape (it is normalised to 1 by construction; a
+/// table read back from a file carries its printed digits).
+pub const TABULATED_MEAN_TOL: f64 = 1e-9;
+/// Harmonics of a tabulated shape below this amplitude are rounding of a mean-1 table and
+/// are left out (a constant table then has none).
+pub const TABULATED_NEGLIGIBLE: f64 = 1e-14;
+
+/// k(θ) tabulated at θ_i = 2π i / N, i = 0..N (one mesh period, mean 1):
+///
+/// ```text
+/// k(θ) = (1 − f) v_i + f v_{i+1 mod N},   u = N θ / 2π mod N,  i = ⌊u⌋,  f = u − i
+/// c_j  = (1/N) Σ_i v_i e^{−i j θ_i} · sinc²(π j / N)      (sinc x = sin x / x)
+/// k(θ) = 1 + Σ_{j≥1} κ_j cos(jθ + φ_j),   κ_j = 2|c_j|,  φ_j = arg c_j
+/// ```
+///
+/// The c_j are the exact Fourier coefficients of the piecewise-linear interpolant (the DFT
+/// of the samples times the transform of the hat function), so [`MeshStiffness::eval`] and
+/// [`MeshStiffness::harmonics`] describe the same function; the first ⌊N/2⌋ harmonics are
+/// computed once and kept (`harmonics(n)` returns at least those, more if n asks).
+/// Serialised as `{ kind = "tabulated", values = [...] }`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(from = "TabulatedValues", into = "TabulatedValues")]
+pub struct TabulatedShape {
+    values: Vec<f64>,
+    harmonics: Vec<Harmonic>,
+}
+
+/// The serialised form of [`TabulatedShape`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TabulatedValues {
+    /// k(θ_i), mean 1.
+    values: Vec<f64>,
+}
+
+impl From<TabulatedValues> for TabulatedShape {
+    fn from(v: TabulatedValues) -> Self {
+        TabulatedShape::new(v.values)
+    }
+}
+
+impl From<TabulatedShape> for TabulatedValues {
+    fn from(t: TabulatedShape) -> Self {
+        TabulatedValues { values: t.values }
+    }
+}
+
+impl TabulatedShape {
+    /// The shape of `values` as given (not normalised; [`TabulatedShape::validate`] checks
+    /// the mean).
+    pub fn new(values: Vec<f64>) -> Self {
+        let n = values.len();
+        let harmonics = if (TABULATED_MIN_SAMPLES..=TABULATED_MAX_SAMPLES).contains(&n)
+            && values.iter().all(|v| v.is_finite())
+        {
+            interpolant_harmonics(&values, n / 2)
+        } else {
+            vec![]
+        };
+        TabulatedShape { values, harmonics }
+    }
+
+    /// `raw / mean(raw)`, validated (`field` names the key).
+    pub fn normalised(raw: &[f64], field: &str) -> Result<Self, ModelError> {
+        let f = format!("{field}.values");
+        for (i, v) in raw.iter().enumerate() {
+            check::non_negative(&format!("{f}[{i}]"), *v)?;
+        }
+        let mean = raw.iter().sum::<f64>() / raw.len().max(1) as f64;
+        if mean.is_nan() || mean <= 0.0 {
+            return Err(ModelError::range(f, mean, "samples with a positive mean"));
+        }
+        let t = TabulatedShape::new(raw.iter().map(|v| v / mean).collect());
+        t.validate(field)?;
+        Ok(t)
+    }
+
+    /// The samples v_i = k(2π i / N).
+    pub fn values(&self) -> &[f64] {
+        &self.values
+    }
+
+    /// Validate: N in [4, 8192], every sample finite and ≥ 0, mean 1 (±1e-9).
+    pub fn validate(&self, field: &str) -> Result<(), ModelError> {
+        let f = format!("{field}.values");
+        let n = self.values.len();
+        if !(TABULATED_MIN_SAMPLES..=TABULATED_MAX_SAMPLES).contains(&n) {
+            return Err(ModelError::range(
+                format!("{f} (number of samples)"),
+                n as f64,
+                format!("an integer in [{TABULATED_MIN_SAMPLES}, {TABULATED_MAX_SAMPLES}]"),
+            ));
+        }
+        for (i, v) in self.values.iter().enumerate() {
+            check::non_negative(&format!("{f}[{i}]"), *v)?;
+        }
+        let mean = self.values.iter().sum::<f64>() / n as f64;
+        if (mean - 1.0).abs() > TABULATED_MEAN_TOL {
+            return Err(ModelError::range(
+                format!("{f} (mean)"),
+                mean,
+                "1 within 1e-9 (the shape is k(θ)/k_m)",
+            ));
+        }
+        Ok(())
+    }
+
+    /// k(θ) by periodic linear interpolation.
+    #[inline]
+    pub fn eval(&self, theta: f64) -> f64 {
+        let n = self.values.len();
+        let u = (theta.rem_euclid(2.0 * PI) / (2.0 * PI) * n as f64).min(n as f64);
+        let i = (u.floor() as usize).min(n - 1);
+        let f = u - i as f64;
+        (1.0 - f) * self.values[i] + f * self.values[(i + 1) % n]
+    }
+
+    /// The harmonics of orders 1..=max(n, ⌊N/2⌋) above rounding (exact Fourier coefficients of
+    /// the interpolant).
+    pub fn harmonics(&self, n: usize) -> Vec<Harmonic> {
+        if n <= self.values.len() / 2 {
+            self.harmonics.clone()
+        } else {
+            interpolant_harmonics(&self.values, n)
+        }
+    }
+
+    /// The first ⌊N/2⌋ harmonics, borrowed.
+    pub fn cached_harmonics(&self) -> &[Harmonic] {
+        &self.harmonics
+    }
+
+    /// Exact extremes of the interpolant (its sample extremes).
+    pub fn bounds(&self) -> (f64, f64) {
+        self.values
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+                (a.min(v), b.max(v))
+            })
+    }
+
+    /// Whether k(−θ) = k(θ): v_i = v_{N−i} for every i.
+    pub fn is_even(&self) -> bool {
+        let n = self.values.len();
+        (0..n).all(|i| self.values[i] == self.values[(n - i) % n])
+    }
+}
+
+/// κ_j, φ_j for j = 1..=n of the periodic linear interpolant of `v` (see [`TabulatedShape`]).
+fn interpolant_harmonics(v: &[f64], n: usize) -> Vec<Harmonic> {
+    let len = v.len();
+    let nf = len as f64;
+    (1..=n)
+        .filter_map(|j| {
+            // X_j = Σ v_i e^{−i j θ_i}; the index j θ_i is reduced mod N for accuracy.
+            let (mut re, mut im) = (0.0, 0.0);
+            for (i, &x) in v.iter().enumerate() {
+                let a = 2.0 * PI * ((i * j) % len) as f64 / nf;
+                re += x * a.cos();
+                im -= x * a.sin();
+            }
+            let x = PI * j as f64 / nf;
+            let hat = (x.sin() / x).powi(2);
+            let (cr, ci) = (re / nf * hat, im / nf * hat);
+            let amplitude = 2.0 * cr.hypot(ci);
+            (amplitude >= TABULATED_NEGLIGIBLE).then(|| Harmonic {
+                order: j as u32,
+                amplitude,
+                phase: ci.atan2(cr),
+            })
+        })
+        .collect()
 }
 
 /// (k_d, k_s) of the rectangular wave with mean 1.
@@ -353,6 +546,105 @@ mod tests {
         .validate("s")
         .unwrap_err();
         assert!(e.to_string().contains("s.kappa"));
+    }
+
+    /// Samples of 1 + a cos(θ + φ): the interpolant's first harmonic is a · sinc²(π/N) at phase
+    /// φ exactly (the DFT of a sampled cosine is exact; the hat function's transform is
+    /// sinc²), and its higher orders are the aliases N ± 1, 2N ± 1, … only (none below N/2).
+    #[test]
+    fn tabulated_cosine_has_the_hat_filtered_first_harmonic() {
+        let (a, phi, n) = (0.2, 0.7, 64usize);
+        let raw: Vec<f64> = (0..n)
+            .map(|i| 1.0 + a * (2.0 * PI * i as f64 / n as f64 + phi).cos())
+            .collect();
+        let k = MeshStiffness::tabulated(&raw, "s").unwrap();
+        let h = k.harmonics(0);
+        let x = PI / n as f64;
+        assert_eq!(h.len(), 1, "{h:?}");
+        assert_eq!(h[0].order, 1);
+        assert!((h[0].amplitude - a * (x.sin() / x).powi(2)).abs() < 1e-14);
+        assert!((h[0].phase - phi).abs() < 1e-13);
+        // Asking beyond N/2 continues the interpolant's series: order N − 1 is the alias.
+        let more = k.harmonics(n);
+        let alias = more.iter().find(|h| h.order as usize == n - 1).unwrap();
+        let y = PI * (n - 1) as f64 / n as f64;
+        assert!((alias.amplitude - a * (y.sin() / y).powi(2)).abs() < 1e-14);
+    }
+
+    /// eval and harmonics describe one function: the Fourier coefficients of eval by
+    /// midpoint quadrature (M = 512 N points; a piecewise-linear integrand times cos jθ, error
+    /// ≲ (2π/M)² · j² · max|k| / 24 ≈ 1.6e-8 j² · 1.3 ≤ 6e-7 for j ≤ 5) agree with the listed
+    /// κ_j to 1e-6.
+    /// Also: the samples are reproduced at the nodes, the mean is 1, bounds are the sample
+    /// extremes, and an even table is even.
+    #[test]
+    fn tabulated_eval_and_harmonics_agree() {
+        let n = 24usize;
+        let raw: Vec<f64> = (0..n)
+            .map(|i| if i < 9 { 3.0 } else { 2.0 } + 0.1 * (i as f64).sin())
+            .collect();
+        let k = MeshStiffness::tabulated(&raw, "s").unwrap();
+        let MeshStiffness::Tabulated(t) = &k else {
+            unreachable!()
+        };
+        let mean = raw.iter().sum::<f64>() / n as f64;
+        for (i, r) in raw.iter().enumerate() {
+            assert!((k.eval(2.0 * PI * i as f64 / n as f64) - r / mean).abs() < 1e-14);
+        }
+        assert!((t.values().iter().sum::<f64>() / n as f64 - 1.0).abs() < 1e-15);
+        let m = 512 * n;
+        for h in k.harmonics(5).iter().take(5) {
+            let (mut c, mut s) = (0.0, 0.0);
+            for i in 0..m {
+                let th = 2.0 * PI * (i as f64 + 0.5) / m as f64;
+                c += k.eval(th) * (h.order as f64 * th).cos();
+                s += k.eval(th) * (h.order as f64 * th).sin();
+            }
+            let (c, s) = (2.0 * c / m as f64, 2.0 * s / m as f64);
+            assert!(
+                (c - h.amplitude * h.phase.cos()).abs() < 1e-6,
+                "cos {h:?} {c} {s}"
+            );
+            assert!(
+                (s + h.amplitude * h.phase.sin()).abs() < 1e-6,
+                "sin {h:?} {c} {s}"
+            );
+        }
+        let (lo, hi) = k.bounds();
+        assert_eq!(lo, t.values().iter().cloned().fold(f64::INFINITY, f64::min));
+        assert_eq!(hi, t.values().iter().cloned().fold(0.0, f64::max));
+        assert!(!k.is_even() && k.pieces().is_none());
+        let even = MeshStiffness::tabulated(&[2.0, 1.0, 0.5, 1.0], "s").unwrap();
+        assert!(even.is_even());
+    }
+
+    #[test]
+    fn tabulated_round_trips_and_validation_names_fields() {
+        let k = MeshStiffness::tabulated(&[1.0, 2.0, 3.0, 2.0], "s").unwrap();
+        let text = serde_json::to_string(&k).unwrap();
+        assert!(
+            text.starts_with(r#"{"kind":"tabulated","values":["#),
+            "{text}"
+        );
+        let back: MeshStiffness = serde_json::from_str(&text).unwrap();
+        assert_eq!(back, k);
+        let t: MeshStiffness =
+            toml::from_str("kind = \"tabulated\"\nvalues = [0.5, 1.5, 1.0, 1.0]").unwrap();
+        assert!(t.validate("model.stiffness").is_ok());
+        assert!((t.eval(PI / 4.0) - 1.0).abs() < 1e-15);
+        assert!(toml::from_str::<MeshStiffness>("kind = \"tabulated\"\nvalue = [1.0]").is_err());
+        let e = MeshStiffness::Tabulated(TabulatedShape::new(vec![1.0, 2.0, 1.0, 1.0]))
+            .validate("model.stiffness")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("model.stiffness.values (mean)") && e.contains("1.25"),
+            "{e}"
+        );
+        let e = MeshStiffness::tabulated(&[1.0, -1.0, 1.0, 1.0], "gear").unwrap_err();
+        assert!(e.to_string().contains("gear.values[1]"), "{e}");
+        let e = MeshStiffness::tabulated(&[1.0, 1.0], "gear").unwrap_err();
+        assert!(e.to_string().contains("[4, 8192]"), "{e}");
     }
 
     #[test]

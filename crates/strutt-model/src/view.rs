@@ -222,6 +222,16 @@ impl std::fmt::Display for crate::MeshStiffness {
                 }
                 Ok(())
             }
+            K::Tabulated(t) => {
+                let (lo, hi) = t.bounds();
+                write!(
+                    f,
+                    "tabulated, {} samples ({} % peak-to-peak), κ_1 = {}",
+                    t.values().len(),
+                    sig4(100.0 * (hi - lo)),
+                    sig4(self.kappa1())
+                )
+            }
         }
     }
 }

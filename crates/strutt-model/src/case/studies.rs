@@ -347,6 +347,7 @@ impl MapStack {
             K::Cosine { .. } => "cosine",
             K::Fourier { .. } => "fourier",
             K::Rectangular { .. } => "rectangular",
+            K::Tabulated(_) => "tabulated",
         };
         Err(ModelError::OutOfRange {
             field: format!("{field}.parameter"),

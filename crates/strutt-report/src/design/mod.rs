@@ -119,6 +119,18 @@ fn with_kappa(p: &Params, k: f64) -> Option<Params> {
                 phase: *phase,
             }
         }
+        s @ MeshStiffness::Tabulated(t) => {
+            let pp = strutt_map::spec::peak_to_peak(s);
+            if pp == 0.0 || k >= strutt_map::spec::kappa_axis_max(s) {
+                return None;
+            }
+            let scaled: Vec<f64> = t
+                .values()
+                .iter()
+                .map(|v| 1.0 + (v - 1.0) * k / pp)
+                .collect();
+            MeshStiffness::tabulated(&scaled, "stiffness").ok()?
+        }
         s @ MeshStiffness::Fourier { harmonics } => {
             let pp = strutt_map::spec::peak_to_peak(s);
             if pp == 0.0 || k >= strutt_map::spec::kappa_axis_max(s) {
@@ -994,6 +1006,12 @@ fn stiffness_text(s: &MeshStiffness) -> String {
             g(*stiffness_ratio),
             g(100.0 * strutt_map::spec::peak_to_peak(s)),
             g(*phase)
+        ),
+        MeshStiffness::Tabulated(t) => format!(
+            "tabulated over one mesh period ({} samples, linear interpolation): peak-to-peak variation Δk_pp = {} %, κ_1 = {}",
+            t.values().len(),
+            g(100.0 * strutt_map::spec::peak_to_peak(s)),
+            g(s.kappa1())
         ),
     }
 }
