@@ -51,6 +51,8 @@ pub struct CaseFile {
     pub model: Option<ModelBlock>,
     /// The whole drive: two pre-loaded pinions on one bull gear (design.md §8).
     pub drive: Option<crate::drive::DriveData>,
+    /// Any gear train: bodies, meshes, springs, torques, pre-load ([`crate::train`]).
+    pub train: Option<crate::train::TrainInput>,
     /// `strutt simulate` options.
     pub simulate: Option<SimulateStudy>,
     /// `strutt floquet` options.
@@ -147,6 +149,12 @@ impl Case {
 
     /// Validate a parsed case file; `default_name` is used when it has no `name`.
     pub fn from_file(file: CaseFile, default_name: &str) -> Result<Case, ModelError> {
+        if file.train.is_some() {
+            return Err(ModelError::Missing {
+                field: "gear / model".into(),
+                hint: "this is a [train] case (a gear train); this command analyses a single mesh — the commands that take a [train] case are modes, campbell, floquet, map and preload".into(),
+            });
+        }
         if file.drive.is_some() {
             return Err(ModelError::Missing {
                 field: "gear / model".into(),

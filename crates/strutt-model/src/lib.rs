@@ -28,6 +28,7 @@ pub mod params;
 pub mod physical;
 pub mod stiffness;
 pub mod system;
+pub mod train;
 pub mod view;
 
 pub use backlash::Backlash;

@@ -207,10 +207,139 @@ pub fn ratio_from_variation(contact_ratio: f64, variation: f64) -> f64 {
     (1.0 - variation * (contact_ratio - 1.0)) / (1.0 + variation * (2.0 - contact_ratio))
 }
 
+/// The stiffness shape and the mean mesh stiffness of one mesh from the designer's forms
+/// (shared by `[gear]` and every `[[train.mesh]]`): `prefix` is the key path of the mesh's
+/// table (`gear`, `train.mesh[1]`), `iso` the ISO 6336-1 stiffness when its table is given.
+/// Exactly one of `mesh_stiffness`, `stiffness.k_max/k_min` and `iso6336` must give the mean.
+pub fn resolve_stiffness(
+    prefix: &str,
+    stiffness_input: Option<&StiffnessInput>,
+    mesh_stiffness_given: Option<f64>,
+    iso: Option<&crate::iso6336::Iso6336Stiffness>,
+) -> Result<(Option<MeshStiffness>, f64), ModelError> {
+    let f = format!("{prefix}.stiffness");
+    let f = f.as_str();
+    let iso = iso.copied();
+    let mut mean_from_levels = None;
+    let stiffness = match stiffness_input.cloned() {
+        None => None,
+        Some(StiffnessInput::Cosine { kappa, phase }) => {
+            Some(MeshStiffness::Cosine { kappa, phase })
+        }
+        Some(StiffnessInput::Fourier { harmonics }) => Some(MeshStiffness::Fourier { harmonics }),
+        Some(StiffnessInput::Rectangular {
+            contact_ratio,
+            stiffness_ratio,
+            variation_pp,
+            k_max,
+            k_min,
+            phase,
+        }) => {
+            let eps = contact_ratio
+                    .or(iso.map(|s| s.contact_ratio))
+                    .ok_or_else(|| ModelError::Missing {
+                        field: format!("{f}.contact_ratio"),
+                        hint: format!("give the contact ratio ε_α in (1, 2] (or [{prefix}.iso6336] to compute it from the geometry)"),
+                    })?;
+            check::in_left_open(&format!("{f}.contact_ratio"), eps, 1.0, 2.0)?;
+            let given = [
+                stiffness_ratio.is_some(),
+                variation_pp.is_some(),
+                k_max.is_some() || k_min.is_some(),
+            ];
+            if given.iter().filter(|&&b| b).count() != 1 {
+                let names: Vec<&str> = ["stiffness_ratio", "variation_pp", "k_max/k_min"]
+                    .iter()
+                    .zip(given)
+                    .filter(|(_, g)| *g)
+                    .map(|(n, _)| *n)
+                    .collect();
+                return Err(ModelError::OutOfRange {
+                    field: f.into(),
+                    value: if names.is_empty() {
+                        "none of them".into()
+                    } else {
+                        format!("{} (both given)", names.join(" and "))
+                    },
+                    allowed: "one of stiffness_ratio, variation_pp (%), k_max with k_min (N/m)"
+                        .into(),
+                });
+            }
+            let r = if let Some(r) = stiffness_ratio {
+                r
+            } else if let Some(v) = variation_pp {
+                let vmax = 100.0 / (eps - 1.0);
+                check::non_negative(&format!("{f}.variation_pp"), v)?;
+                if v >= vmax {
+                    return Err(ModelError::range(
+                        format!("{f}.variation_pp"),
+                        v,
+                        format!(
+                            "< 100/(ε_α − 1) = {} % (the single-contact stiffness must stay > 0)",
+                            crate::view::sig4(vmax)
+                        ),
+                    ));
+                }
+                ratio_from_variation(eps, v / 100.0)
+            } else {
+                let kmax = k_max.ok_or_else(|| ModelError::Missing {
+                    field: format!("{f}.k_max"),
+                    hint: "k_min needs k_max (double-contact stiffness, N/m)".into(),
+                })?;
+                let kmin = k_min.ok_or_else(|| ModelError::Missing {
+                    field: format!("{f}.k_min"),
+                    hint: "k_max needs k_min (single-contact stiffness, N/m)".into(),
+                })?;
+                check::positive(&format!("{f}.k_max"), kmax)?;
+                check::positive(&format!("{f}.k_min"), kmin)?;
+                if kmin > kmax {
+                    return Err(ModelError::range(
+                        format!("{f}.k_min"),
+                        kmin,
+                        format!("≤ {f}.k_max = {kmax}"),
+                    ));
+                }
+                mean_from_levels = Some((eps - 1.0) * kmax + (2.0 - eps) * kmin);
+                kmin / kmax
+            };
+            Some(MeshStiffness::Rectangular {
+                contact_ratio: eps,
+                stiffness_ratio: r,
+                phase,
+            })
+        }
+    };
+    let sources = [
+        (format!("{prefix}.mesh_stiffness"), mesh_stiffness_given),
+        (format!("{prefix}.stiffness.k_max/k_min"), mean_from_levels),
+        (format!("{prefix}.iso6336"), iso.map(|s| s.mesh_stiffness)),
+    ];
+    let given: Vec<_> = sources.iter().filter(|(_, v)| v.is_some()).collect();
+    let mesh_stiffness = match given.as_slice() {
+        [(_, Some(k))] => *k,
+        [] => {
+            return Err(ModelError::Missing {
+                field: format!("{prefix}.mesh_stiffness"),
+                hint: format!(
+                    "give the mean mesh stiffness (N/m), or stiffness k_max/k_min, or a [{prefix}.iso6336] table"
+                ),
+            });
+        }
+        [a, b, ..] => {
+            return Err(ModelError::Conflict {
+                field: "mean mesh stiffness".into(),
+                first: a.0.clone(),
+                second: b.0.clone(),
+            });
+        }
+        _ => unreachable!("filtered on Some"),
+    };
+    Ok((stiffness, mesh_stiffness))
+}
+
 impl TryFrom<GearInput> for GearData {
     type Error = ModelError;
     fn try_from(g: GearInput) -> Result<Self, ModelError> {
-        let f = "gear.stiffness";
         let iso = match &g.iso6336 {
             Some(i) => {
                 i.validate("gear.iso6336")?;
@@ -232,120 +361,8 @@ impl TryFrom<GearInput> for GearData {
             }
             None => None,
         };
-        let mut mean_from_levels = None;
-        let stiffness = match g.stiffness.clone() {
-            None => None,
-            Some(StiffnessInput::Cosine { kappa, phase }) => {
-                Some(MeshStiffness::Cosine { kappa, phase })
-            }
-            Some(StiffnessInput::Fourier { harmonics }) => {
-                Some(MeshStiffness::Fourier { harmonics })
-            }
-            Some(StiffnessInput::Rectangular {
-                contact_ratio,
-                stiffness_ratio,
-                variation_pp,
-                k_max,
-                k_min,
-                phase,
-            }) => {
-                let eps = contact_ratio
-                    .or(iso.map(|s| s.contact_ratio))
-                    .ok_or_else(|| ModelError::Missing {
-                        field: format!("{f}.contact_ratio"),
-                        hint: "give the contact ratio ε_α in (1, 2] (or [gear.iso6336] to compute it from the geometry)".into(),
-                    })?;
-                check::in_left_open(&format!("{f}.contact_ratio"), eps, 1.0, 2.0)?;
-                let given = [
-                    stiffness_ratio.is_some(),
-                    variation_pp.is_some(),
-                    k_max.is_some() || k_min.is_some(),
-                ];
-                if given.iter().filter(|&&b| b).count() != 1 {
-                    let names: Vec<&str> = ["stiffness_ratio", "variation_pp", "k_max/k_min"]
-                        .iter()
-                        .zip(given)
-                        .filter(|(_, g)| *g)
-                        .map(|(n, _)| *n)
-                        .collect();
-                    return Err(ModelError::OutOfRange {
-                        field: f.into(),
-                        value: if names.is_empty() {
-                            "none of them".into()
-                        } else {
-                            format!("{} (both given)", names.join(" and "))
-                        },
-                        allowed: "one of stiffness_ratio, variation_pp (%), k_max with k_min (N/m)"
-                            .into(),
-                    });
-                }
-                let r = if let Some(r) = stiffness_ratio {
-                    r
-                } else if let Some(v) = variation_pp {
-                    let vmax = 100.0 / (eps - 1.0);
-                    check::non_negative(&format!("{f}.variation_pp"), v)?;
-                    if v >= vmax {
-                        return Err(ModelError::range(
-                            format!("{f}.variation_pp"),
-                            v,
-                            format!(
-                                "< 100/(ε_α − 1) = {} % (the single-contact stiffness must stay > 0)",
-                                crate::view::sig4(vmax)
-                            ),
-                        ));
-                    }
-                    ratio_from_variation(eps, v / 100.0)
-                } else {
-                    let kmax = k_max.ok_or_else(|| ModelError::Missing {
-                        field: format!("{f}.k_max"),
-                        hint: "k_min needs k_max (double-contact stiffness, N/m)".into(),
-                    })?;
-                    let kmin = k_min.ok_or_else(|| ModelError::Missing {
-                        field: format!("{f}.k_min"),
-                        hint: "k_max needs k_min (single-contact stiffness, N/m)".into(),
-                    })?;
-                    check::positive(&format!("{f}.k_max"), kmax)?;
-                    check::positive(&format!("{f}.k_min"), kmin)?;
-                    if kmin > kmax {
-                        return Err(ModelError::range(
-                            format!("{f}.k_min"),
-                            kmin,
-                            format!("≤ {f}.k_max = {kmax}"),
-                        ));
-                    }
-                    mean_from_levels = Some((eps - 1.0) * kmax + (2.0 - eps) * kmin);
-                    kmin / kmax
-                };
-                Some(MeshStiffness::Rectangular {
-                    contact_ratio: eps,
-                    stiffness_ratio: r,
-                    phase,
-                })
-            }
-        };
-        let sources = [
-            ("gear.mesh_stiffness", g.mesh_stiffness),
-            ("gear.stiffness.k_max/k_min", mean_from_levels),
-            ("gear.iso6336", iso.map(|s| s.mesh_stiffness)),
-        ];
-        let given: Vec<_> = sources.iter().filter(|(_, v)| v.is_some()).collect();
-        let mesh_stiffness = match given.as_slice() {
-            [(_, Some(k))] => *k,
-            [] => {
-                return Err(ModelError::Missing {
-                    field: "gear.mesh_stiffness".into(),
-                    hint: "give the mean mesh stiffness (N/m), or stiffness k_max/k_min, or a [gear.iso6336] table".into(),
-                });
-            }
-            [a, b, ..] => {
-                return Err(ModelError::Conflict {
-                    field: "mean mesh stiffness".into(),
-                    first: a.0.into(),
-                    second: b.0.into(),
-                });
-            }
-            _ => unreachable!("filtered on Some"),
-        };
+        let (stiffness, mesh_stiffness) =
+            resolve_stiffness("gear", g.stiffness.as_ref(), g.mesh_stiffness, iso.as_ref())?;
         if g.backlash.is_some() && g.backlash_total.is_some() {
             return Err(ModelError::Conflict {
                 field: "backlash".into(),
