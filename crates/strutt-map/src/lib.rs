@@ -27,6 +27,7 @@ pub mod json;
 pub mod raster;
 pub mod resume;
 pub mod roots;
+pub mod rotation;
 pub mod shard;
 pub mod spec;
 pub mod stack;

@@ -33,6 +33,7 @@
 use crate::error::MapError;
 use crate::floquet::{self, FloquetOptions};
 use crate::roots::{brent_min, brent_root};
+use crate::rotation;
 use crate::spec::{MapSpec, Plane, set_y, y_of};
 use serde::ser::SerializeStruct;
 use serde::{Serialize, Serializer};
@@ -177,6 +178,8 @@ struct Eval<'a> {
     plane: Plane,
     opts: &'a FloquetOptions,
     evals: usize,
+    /// Zone labels computed ([`Eval::order_at`]).
+    labels: usize,
 }
 
 /// The boundary function of tongue n at (Ω, y) of a map's plane:
@@ -205,6 +208,15 @@ impl Eval<'_> {
     fn h(&mut self, n: u32, omega: f64, y: f64) -> f64 {
         self.evals += 1;
         boundary_value(&mut self.p, &self.base, self.plane, n, omega, y, self.opts)
+    }
+
+    /// The order of the zone that holds (Ω, y): [`rotation::zone_order`], the oscillation
+    /// count, which does not depend on how the point was reached.
+    fn order_at(&mut self, omega: f64, y: f64) -> Option<u32> {
+        self.labels += 1;
+        self.p.omega = omega;
+        set_y(&mut self.p, &self.base, self.plane, y);
+        rotation::zone_order(&self.p)
     }
 
     /// The local minimum of h_n(·, y) in the ridge bracket around `centre`: (argmin Ω, min).
@@ -274,6 +286,7 @@ pub fn trace_orders(spec: &MapSpec, orders: &[u32]) -> Tongues {
         plane: spec.kind,
         opts: &spec.options.floquet,
         evals: 0,
+        labels: 0,
     };
     let mut out = Tongues::default();
     for &n in orders {
@@ -328,7 +341,11 @@ impl Ridge {
 /// [`RIDGE_MAX_SHIFT`] Ω_r/n, and doubles when the ridge is smooth). Stops after the first
 /// point for which `stop(m)` holds, or when the valley cannot be followed (the step falls
 /// below [`RIDGE_MIN_STEP`] of the range: the valley merges with a neighbour's or fades
-/// into the Floquet noise).
+/// into the Floquet noise). With `guard`, a step is also rejected (and halved) when its
+/// minimum lies in another tongue's zone ([`Eval::order_at`] ≠ n): near the top of a
+/// rectangular mesh's axis the valleys of one parity move by several per cent in Ω per
+/// percent of variation, and an unguarded step can land in the valley of tongue n ± 2.
+#[allow(clippy::too_many_arguments)]
 fn follow_ridge(
     ev: &mut Eval<'_>,
     n: u32,
@@ -336,6 +353,7 @@ fn follow_ridge(
     y0: f64,
     y1: f64,
     noise: f64,
+    guard: bool,
     stop: impl Fn(f64) -> bool,
 ) -> Ridge {
     let span = y1 - y0;
@@ -384,7 +402,7 @@ fn follow_ridge(
         };
         let interior = (x - a).min(b - x) > RIDGE_EDGE * (b - a);
         let shift = (x - pred).abs() / scale;
-        if !interior || shift > RIDGE_MAX_SHIFT {
+        if !interior || shift > RIDGE_MAX_SHIFT || (guard && ev.order_at(x, yn) != Some(n)) {
             if d.abs() > RIDGE_MIN_STEP * span.abs() {
                 d *= 0.5;
                 continue;
@@ -485,6 +503,27 @@ enum Opening {
     },
 }
 
+/// The tip of an Ω × κ ridge: the first sign change of m along it, refined (`None`: closed).
+fn kappa_tip(ev: &mut Eval<'_>, ridge: &Ridge, n: u32, noise: f64, tol: f64) -> Option<(f64, f64)> {
+    let pts = &ridge.points;
+    let k = pts.iter().position(|p| p.m < -noise)?;
+    // The last ridge point before k where the tongue is clearly closed (m > noise).
+    // (The coarse ridge minima are upper bounds; confirm with the refined minimum.)
+    let mut j_end = k;
+    let closed_at = loop {
+        match pts[..j_end].iter().rposition(|p| p.m > noise) {
+            Some(j) if ridge_min(ev, ridge, n, pts[j].y).1 <= noise => j_end = j,
+            other => break other,
+        }
+    };
+    Some(match closed_at {
+        Some(j) => tip_between(ev, ridge, n, pts[j].y, pts[k].y, tol),
+        // h = 0 along the ridge from κ = 0 up to where it turns negative: the undamped tongue
+        // touches κ = 0 at its origin (its width ∝ κⁿ is below the Floquet noise there).
+        None => (pts[0].omega, pts[0].y),
+    })
+}
+
 fn opening(spec: &MapSpec, ev: &mut Eval<'_>, n: u32) -> Opening {
     let tol = spec.options.trace.tolerance;
     let noise = NOISE_FACTOR * spec.options.floquet.tolerance;
@@ -494,31 +533,21 @@ fn opening(spec: &MapSpec, ev: &mut Eval<'_>, n: u32) -> Opening {
             let Some(om0) = origin(n, spec.base.zeta) else {
                 return Opening::Closed;
             };
-            let ridge = follow_ridge(ev, n, om0, dlo, spec.y.max, noise, |_| false);
-            let pts = &ridge.points;
-            let Some(k) = pts.iter().position(|p| p.m < -noise) else {
-                return Opening::Closed;
-            };
-            // The last ridge point before k where the tongue is clearly closed (m > noise).
-            // (The coarse ridge minima are upper bounds; confirm with the refined minimum.)
-            let mut j_end = k;
-            let closed_at = loop {
-                match pts[..j_end].iter().rposition(|p| p.m > noise) {
-                    Some(j) if ridge_min(ev, &ridge, n, pts[j].y).1 <= noise => j_end = j,
-                    other => break other,
+            // The tip's zone must be tongue n's; else the ridge strayed into a neighbour's
+            // valley and is followed again with every step checked.
+            for guard in [false, true] {
+                let ridge = follow_ridge(ev, n, om0, dlo, spec.y.max, noise, guard, |_| false);
+                let Some(tip) = kappa_tip(ev, &ridge, n, noise, tol) else {
+                    return Opening::Closed;
+                };
+                if ev.order_at(tip.0, tip.1) == Some(n) {
+                    return Opening::Open {
+                        tip: Some(tip),
+                        ridge,
+                    };
                 }
-            };
-            let tip = match closed_at {
-                Some(j) => tip_between(ev, &ridge, n, pts[j].y, pts[k].y, tol),
-                // h = 0 along the ridge from κ = 0 up to where it turns negative: the
-                // undamped tongue touches κ = 0 at its origin (its width ∝ κⁿ is below the
-                // Floquet noise there).
-                None => (pts[0].omega, pts[0].y),
-            };
-            Opening::Open {
-                tip: Some(tip),
-                ridge,
             }
+            Opening::Closed
         }
         Plane::OmegaZeta => {
             let y_open = spec.y.min;
@@ -537,27 +566,39 @@ fn opening(spec: &MapSpec, ev: &mut Eval<'_>, n: u32) -> Opening {
                 plane: Plane::OmegaKappa,
                 opts: ev.opts,
                 evals: 0,
+                labels: 0,
             };
-            let pre = follow_ridge(&mut kev, n, om0, 0.0, y_case, noise, |_| false);
-            ev.evals += kev.evals;
-            let last = pre.points[pre.points.len() - 1];
-            if (last.y - y_case).abs() > 1e-12 * y_case.max(1.0) {
-                // The valley is lost before the case's variation is reached.
-                return Opening::Closed;
-            }
-            let ridge = follow_ridge(ev, n, last.omega, y_open, dhi, noise, |m| m > noise);
-            let pts = &ridge.points;
-            if pts[0].m >= -noise {
-                return Opening::Closed;
-            }
-            let tip = match pts.iter().position(|p| p.m > noise) {
-                Some(k) => Some(tip_between(ev, &ridge, n, pts[k - 1].y, pts[k].y, tol)),
-                None => {
-                    let l = pts[pts.len() - 1];
-                    (l.m >= -noise).then_some((l.omega, l.y))
+            for guard in [false, true] {
+                let pre = follow_ridge(&mut kev, n, om0, 0.0, y_case, noise, guard, |_| false);
+                let last = pre.points[pre.points.len() - 1];
+                if (last.y - y_case).abs() > 1e-12 * y_case.max(1.0) {
+                    // The valley is lost before the case's variation is reached.
+                    break;
                 }
-            };
-            Opening::Open { tip, ridge }
+                let ridge =
+                    follow_ridge(ev, n, last.omega, y_open, dhi, noise, guard, |m| m > noise);
+                let pts = &ridge.points;
+                if pts[0].m >= -noise {
+                    break;
+                }
+                let tip = match pts.iter().position(|p| p.m > noise) {
+                    Some(k) => Some(tip_between(ev, &ridge, n, pts[k - 1].y, pts[k].y, tol)),
+                    None => {
+                        let l = pts[pts.len() - 1];
+                        (l.m >= -noise).then_some((l.omega, l.y))
+                    }
+                };
+                // The zone of the tip (or of the last followed point) must be tongue n's.
+                let at = tip.unwrap_or((pts[pts.len() - 1].omega, pts[pts.len() - 1].y));
+                if ev.order_at(at.0, at.1) == Some(n) {
+                    ev.evals += kev.evals;
+                    ev.labels += kev.labels;
+                    return Opening::Open { tip, ridge };
+                }
+            }
+            ev.evals += kev.evals;
+            ev.labels += kev.labels;
+            Opening::Closed
         }
     }
 }
@@ -645,7 +686,8 @@ fn edge_pair(
 ) -> Option<(f64, f64)> {
     let centre = ridge.omega_at(y)?;
     // An interior point: the middle of the previous edges, else the minimum of h_n near the
-    // ridge.
+    // ridge. The middle of the edges of the previous level continues tongue n; a minimum
+    // found afresh must lie in tongue n's own zone (not in a neighbour of the same parity).
     let mut inside = None;
     if let (Some(&l), Some(&r)) = (l_hist.last(), r_hist.last()) {
         let mid = 0.5 * (l + r);
@@ -658,7 +700,7 @@ fn edge_pair(
         Some(v) => v,
         None => {
             let (x, fx) = ev.local_min(n, centre, y, MIN_XTOL);
-            if fx >= -noise {
+            if fx >= -noise || ev.order_at(x, y) != Some(n) {
                 return None;
             }
             (x, fx)
