@@ -79,6 +79,9 @@ pub const MIN_SAMPLES: usize = 64;
 /// sign change but with an extremum of x that could reach the level (bounded by
 /// max|x''| δ²/8) are checked by Newton on x' as well.
 pub const SAMPLES_PER_HARMONIC: usize = 4;
+/// Samples per harmonic of the velocity-extremum search: 8 keep every term's turn between
+/// samples at most π/4 (as the exact flow's search).
+pub const VELOCITY_SAMPLES_PER_HARMONIC: usize = 8;
 /// Root tolerance in θ (rad): far below any physical time scale, above the rounding floor
 /// of the Newton step near an extremum.
 const ROOT_TOL: f64 = 1e-14;
@@ -233,6 +236,71 @@ impl Grid {
     }
 }
 
+/// d^n x / dθ^n at θ: harmonic k contributes k^n (a_k cos(kθ + nπ/2) + b_k sin(kθ + nπ/2)).
+pub fn derivative(z: &[f64], theta: f64, n: u32) -> f64 {
+    let h = harmonics_of(z.len());
+    let mut v = if n == 0 { z[0] } else { 0.0 };
+    for k in 1..=h {
+        let kf = k as f64;
+        let (s, c) = (kf * theta + f64::from(n) * 0.5 * PI).sin_cos();
+        v += kf.powi(n as i32) * (z[cos_index(k)] * c + z[sin_index(k)] * s);
+    }
+    v
+}
+
+/// Global (min, max) of dx/dθ over the period: the samples of dx/dθ at
+/// [`VELOCITY_SAMPLES_PER_HARMONIC`] per harmonic (every term turns by at most π/4 between
+/// samples) and the zeros of d²x/dθ² bracketed by a sign change between them, each located
+/// by Newton on d²x/dθ² (d³x/dθ³ exact) kept inside its bracket.
+pub fn derivative_extrema(z: &[f64]) -> (f64, f64) {
+    let h = harmonics_of(z.len());
+    let m = (VELOCITY_SAMPLES_PER_HARMONIC * h).max(MIN_SAMPLES);
+    let step = 2.0 * PI / m as f64;
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    let mut g_prev = derivative(z, 0.0, 2);
+    for i in 0..m {
+        let a = i as f64 * step;
+        let v = derivative(z, a, 1);
+        lo = lo.min(v);
+        hi = hi.max(v);
+        let b = a + step;
+        let g = derivative(z, b, 2);
+        if g_prev * g < 0.0 {
+            let sg = if g_prev < 0.0 { 1.0 } else { -1.0 };
+            let (mut l, mut r) = (a, b);
+            let mut t = 0.5 * (a + b);
+            for _ in 0..ROOT_ITERS {
+                let gt = sg * derivative(z, t, 2);
+                if gt == 0.0 {
+                    break;
+                }
+                if gt < 0.0 {
+                    l = t;
+                } else {
+                    r = t;
+                }
+                let dg = sg * derivative(z, t, 3);
+                let newton = t - gt / dg;
+                let next = if dg != 0.0 && newton > l && newton < r {
+                    newton
+                } else {
+                    0.5 * (l + r)
+                };
+                let done = (next - t).abs() <= ROOT_TOL || r - l <= ROOT_TOL;
+                t = next;
+                if done {
+                    break;
+                }
+            }
+            let v = derivative(z, t, 1);
+            lo = lo.min(v);
+            hi = hi.max(v);
+        }
+        g_prev = g;
+    }
+    (lo, hi)
+}
+
 /// θ reduced to [0, 2π).
 #[inline]
 fn wrap(theta: f64) -> f64 {
@@ -324,5 +392,26 @@ mod tests {
         let half = (1.0f64 - 1e-6).acos();
         r.sort_by(f64::total_cmp);
         assert!((r[0] - (shift - half)).abs() < 1e-12 && (r[1] - (shift + half)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn derivative_extrema_of_two_harmonics_are_exact() {
+        // x = sin u + 0.1 sin 2u, u = θ − θ₀: dx/dθ = cos u + 0.2 cos 2u, whose max is 1.2 at
+        // u = 0 and min −0.8 at u = π (sin u (1 + 0.8 cos u) = 0 has no other root); θ₀ puts
+        // both between grid samples. Closed form, rounding tolerance 1e-14.
+        let t0 = 0.37 * 2.0 * PI / MIN_SAMPLES as f64;
+        // sin(kθ − kθ₀) = cos(kθ₀) sin kθ − sin(kθ₀) cos kθ.
+        let z = vec![
+            0.0,
+            -t0.sin(),
+            t0.cos(),
+            -0.1 * (2.0 * t0).sin(),
+            0.1 * (2.0 * t0).cos(),
+        ];
+        let (lo, hi) = derivative_extrema(&z);
+        assert!(
+            (hi - 1.2).abs() < 1e-14 && (lo + 0.8).abs() < 1e-14,
+            "{lo} {hi}"
+        );
     }
 }

@@ -180,6 +180,12 @@ pub struct FrcPoint {
     pub xmax: f64,
     /// min x.
     pub xmin: f64,
+    /// max x' = dx/dτ.
+    #[serde(default)]
+    pub xdot_max: f64,
+    /// min x' = dx/dτ.
+    #[serde(default)]
+    pub xdot_min: f64,
     /// Mean.
     pub mean: f64,
     /// RMS about the mean.
@@ -223,6 +229,8 @@ impl FrcPoint {
             amplitude: r.amplitude,
             xmax: r.max,
             xmin: r.min,
+            xdot_max: r.velocity_max,
+            xdot_min: r.velocity_min,
             mean: r.mean,
             rms: r.rms,
             stable: r.stability.stable,

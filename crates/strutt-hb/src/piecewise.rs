@@ -76,6 +76,40 @@ impl SolverMethod {
     }
 }
 
+/// Largest turn (rad) of any component of the closed form over one sub-interval of the
+/// extremum search: at π/4 a derivative q' of the orbit has at most one interior extremum per
+/// sub-interval, so a sign change of q' or a minimum of |q'| towards zero brackets every zero.
+pub const EXTREMA_SUB_ANGLE: f64 = PI / 4.0;
+/// Floor of the rate that sizes the sub-intervals (an undamped separated flight).
+const EXTREMA_MIN_RATE: f64 = 1e-3;
+
+/// The located extrema of one periodic orbit of the exact flow: [min, max] of x, of x' and of
+/// the mesh force F / (k_m l_c), each at a segment end (each side of every switch) or at a
+/// located zero of its derivative.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OrbitExtrema {
+    /// [min, max] of x.
+    pub x: [f64; 2],
+    /// [min, max] of x' = dx/dτ.
+    pub v: [f64; 2],
+    /// [min, max] of the mesh force F / (k_m l_c) (0 while the teeth are separated).
+    pub force: [f64; 2],
+    /// Force values compared (segment ends and located interior extrema).
+    pub force_evaluations: usize,
+}
+
+impl Default for OrbitExtrema {
+    fn default() -> Self {
+        let e = [f64::INFINITY, f64::NEG_INFINITY];
+        OrbitExtrema {
+            x: e,
+            v: e,
+            force: e,
+            force_evaluations: 0,
+        }
+    }
+}
+
 /// One constant-coefficient segment: x'' + 2ζx' + K x = C + forcing.
 #[derive(Debug, Clone, Copy)]
 struct Seg {
@@ -298,14 +332,151 @@ impl PiecewiseMesh {
         f
     }
 
-    /// The third derivative of x on a segment (the time derivative of [`Self::accel`],
-    /// given x'' = `a`).
-    fn jerk(&self, s: Seg, omega: f64, tau: f64, y: &[f64; 2], a: f64) -> f64 {
-        let mut j = -s.k * y[1] - 2.0 * self.zeta * a;
-        for &(n, amp, psi) in &self.ste {
-            j += amp * n * omega * omega * omega * (n * omega * tau + psi).cos();
+    /// (x, x', x'', x''', x'''') at (τ, y) on a segment, from the equation and its time
+    /// derivatives: x'' = C − K x − 2ζ x' + f, x''' = −K x' − 2ζ x'' + f',
+    /// x'''' = −K x'' − 2ζ x''' + f'', f = Σ A_n sin(w_n τ + ψ_n).
+    #[inline]
+    fn derivatives(&self, s: Seg, omega: f64, tau: f64, y: &[f64; 2]) -> [f64; 5] {
+        let (mut f0, mut f1, mut f2) = (0.0, 0.0, 0.0);
+        for &(n, a, psi) in &self.ste {
+            let w = n * omega;
+            let amp = a * omega * omega;
+            let (sn, cs) = (w * tau + psi).sin_cos();
+            f0 += amp * sn;
+            f1 += amp * w * cs;
+            f2 -= amp * w * w * sn;
         }
-        j
+        let z2 = 2.0 * self.zeta;
+        let x2 = s.c - s.k * y[0] - z2 * y[1] + f0;
+        let x3 = -s.k * y[1] - z2 * x2 + f1;
+        let x4 = -s.k * x2 - z2 * x3 + f2;
+        [y[0], y[1], x2, x3, x4]
+    }
+
+    /// The located extrema of x, x' and the mesh force over one segment, merged into `ext`.
+    ///
+    /// Each quantity q (x; x'; F = K x − (C − F̄) + 2ζ x' in contact, 0 separated) is smooth
+    /// on the segment, so its extrema are the segment ends or zeros of q'. The segment is cut
+    /// into sub-intervals over which every component of the closed form (the free ringing at
+    /// √K, the decay rates up to 2ζ, the STE harmonics n Ω) turns by at most
+    /// [`EXTREMA_SUB_ANGLE`]; on each, a sign change of q' brackets one zero, and equal signs
+    /// with |q'| falling then rising (q'' changing sign towards zero) bracket the minimum of
+    /// |q'|, located by Newton on q'' (q''' exact), which is checked for a pair of zeros.
+    /// Every zero is located by the safeguarded Newton iteration on the closed form.
+    fn segment_extrema(&self, s: &Segment, omega: f64, ext: &mut OrbitExtrema) {
+        let len = s.t1 - s.t0;
+        if len <= 0.0 {
+            return;
+        }
+        let seg = Seg { k: s.k_eff, c: s.c };
+        let separated = s.region == Contact::Separated;
+        // The fastest rate of the closed form on the segment.
+        let wref = (seg.k.max(0.0).sqrt() + 2.0 * self.zeta)
+            .max(self.nmax * omega)
+            .max(EXTREMA_MIN_RATE);
+        let sub = ((len * wref / EXTREMA_SUB_ANGLE).ceil() as usize).max(1);
+        let hl = len / sub as f64;
+        let at = |t: f64| {
+            let y = self.state_on(s, omega, t);
+            self.derivatives(seg, omega, t, &y)
+        };
+        // Derivative j ≤ 3 of quantity i: x, x', F = K x − (C − F̄) + 2ζ x'.
+        let z2 = 2.0 * self.zeta;
+        let q = |i: usize, j: usize, d: &[f64; 5]| -> f64 {
+            match i {
+                0 => d[j],
+                1 => d[j + 1],
+                _ => {
+                    let lin = seg.k * d[j] + z2 * d[j + 1];
+                    if j == 0 {
+                        lin - (seg.c - self.fbar)
+                    } else {
+                        lin
+                    }
+                }
+            }
+        };
+        let quantities = if separated { 2 } else { 3 };
+        let take = |i: usize, v: f64, ext: &mut OrbitExtrema| {
+            let r = match i {
+                0 => &mut ext.x,
+                1 => &mut ext.v,
+                _ => {
+                    ext.force_evaluations += 1;
+                    &mut ext.force
+                }
+            };
+            r[0] = r[0].min(v);
+            r[1] = r[1].max(v);
+        };
+        if separated {
+            // F = 0 while the teeth are apart.
+            take(2, 0.0, ext);
+        }
+        let mut da = at(s.t0);
+        for i in 0..quantities {
+            take(i, q(i, 0, &da), ext);
+        }
+        for j in 0..sub {
+            let a = s.t0 + j as f64 * hl;
+            let b = if j + 1 == sub { s.t1 } else { a + hl };
+            let db = at(b);
+            for i in 0..quantities {
+                take(i, q(i, 0, &db), ext);
+                let (ga, gb) = (q(i, 1, &da), q(i, 1, &db));
+                // Zero of q' on [lo, hi] with σ q' ≤ 0 at lo and > 0 at hi.
+                let zero = |sigma: f64, lo: f64, hi: f64| {
+                    self.newton_root(
+                        |t| {
+                            let d = at(t);
+                            (sigma * q(i, 1, &d), sigma * q(i, 2, &d))
+                        },
+                        lo,
+                        hi,
+                    )
+                };
+                if ga * gb < 0.0 {
+                    let r = zero(if ga < 0.0 { 1.0 } else { -1.0 }, a, b);
+                    take(i, q(i, 0, &at(r)), ext);
+                } else {
+                    let sg = if ga != 0.0 { ga.signum() } else { gb.signum() };
+                    if sg != 0.0 && sg * q(i, 2, &da) < 0.0 && sg * q(i, 2, &db) > 0.0 {
+                        // |q'| has an interior minimum: locate q'' = 0 there.
+                        let tm = self.newton_root(
+                            |t| {
+                                let d = at(t);
+                                (sg * q(i, 2, &d), sg * q(i, 3, &d))
+                            },
+                            a,
+                            b,
+                        );
+                        if sg * q(i, 1, &at(tm)) < 0.0 {
+                            let r1 = zero(-sg, a, tm);
+                            let r2 = zero(sg, tm, b);
+                            take(i, q(i, 0, &at(r1)), ext);
+                            take(i, q(i, 0, &at(r2)), ext);
+                        }
+                    }
+                }
+            }
+            da = db;
+        }
+    }
+
+    /// The located extrema of x, x' and the mesh force over the walked segments of a period.
+    pub fn extrema_of(&self, omega: f64, segs: &[Segment]) -> OrbitExtrema {
+        let mut ext = OrbitExtrema::default();
+        for s in segs {
+            self.segment_extrema(s, omega, &mut ext);
+        }
+        ext
+    }
+
+    /// The located extrema of the exact orbit through y₀ at Ω.
+    pub fn extrema(&self, omega: f64, y0: [f64; 2]) -> Result<OrbitExtrema, HbError> {
+        let mut segs: Vec<Segment> = Vec::new();
+        self.walk(omega, y0, true, |s| segs.push(*s))?;
+        Ok(self.extrema_of(omega, &segs))
     }
 
     fn region_of(&self, y: &[f64; 2]) -> Contact {
@@ -641,13 +812,9 @@ impl PiecewiseMesh {
         let mut sum_force = 0.0;
         let mut ca = vec![0.0; nh + 1];
         let mut cb = vec![0.0; nh + 1];
-        let (mut xmin, mut xmax) = (f64::INFINITY, f64::NEG_INFINITY);
-        // Mesh force F = k f(x) + 2ζ x' (0 while separated), exact: on a segment k f(x) =
-        // K x − (C − F̄) with K, C constant, so F is smooth there and its extrema are the
-        // segment ends (each side of a stiffness or contact switch) or zeros of
-        // F' = K x' + 2ζ x''.
-        let (mut fmin, mut fmax) = (f64::INFINITY, f64::NEG_INFINITY);
-        let mut n_force = 0usize;
+        // Extrema of x, x' and the mesh force F = k f(x) + 2ζ x' (0 while separated),
+        // located on the closed form of each segment (ends and zeros of the derivative).
+        let ext = self.extrema_of(omega, &segs);
         let mut sep = 0.0;
         let mut back = 0.0;
         let mut pieces: Vec<Piece> = Vec::new();
@@ -671,77 +838,13 @@ impl PiecewiseMesh {
                     region: s.region,
                 }),
             }
-            // Extrema: ends and interior zeros of x'.
+            // Quadrature sub-intervals.
             let sub = ((len * wref / 4.0).ceil() as usize).max(1);
             let hl = len / sub as f64;
-            let mut yprev = s.y0;
-            xmin = xmin.min(s.y0[0]);
-            xmax = xmax.max(s.y0[0]);
             let seg = Seg { k: s.k_eff, c: s.c };
-            let separated = s.region == Contact::Separated;
-            let force = |y: &[f64; 2]| {
-                if separated {
-                    0.0
-                } else {
-                    seg.k * y[0] - (seg.c - self.fbar) + 2.0 * self.zeta * y[1]
-                }
-            };
-            let dforce = |t: f64, y: &[f64; 2]| {
-                let a = self.accel(seg, omega, t, y);
-                (
-                    seg.k * y[1] + 2.0 * self.zeta * a,
-                    seg.k * a + 2.0 * self.zeta * self.jerk(seg, omega, t, y, a),
-                )
-            };
-            let f0 = force(&s.y0);
-            fmin = fmin.min(f0);
-            fmax = fmax.max(f0);
-            n_force += 1;
-            let mut gprev = dforce(s.t0, &s.y0).0;
             for j in 0..sub {
                 let a = s.t0 + j as f64 * hl;
                 let bnd = if j + 1 == sub { s.t1 } else { a + hl };
-                let yb = self.state_on(s, omega, bnd);
-                xmin = xmin.min(yb[0]);
-                xmax = xmax.max(yb[0]);
-                if yprev[1] * yb[1] < 0.0 {
-                    let sg = if yprev[1] < 0.0 { 1.0 } else { -1.0 };
-                    let tm = self.newton_root(
-                        |t| {
-                            let y = self.state_on(s, omega, t);
-                            (sg * y[1], sg * self.accel(seg, omega, t, &y))
-                        },
-                        a,
-                        bnd,
-                    );
-                    let ym = self.state_on(s, omega, tm);
-                    xmin = xmin.min(ym[0]);
-                    xmax = xmax.max(ym[0]);
-                }
-                if !separated {
-                    let fb = force(&yb);
-                    fmin = fmin.min(fb);
-                    fmax = fmax.max(fb);
-                    n_force += 1;
-                    let gb = dforce(bnd, &yb).0;
-                    if gprev * gb < 0.0 {
-                        let sg = if gprev < 0.0 { 1.0 } else { -1.0 };
-                        let tm = self.newton_root(
-                            |t| {
-                                let y = self.state_on(s, omega, t);
-                                let (g, dg) = dforce(t, &y);
-                                (sg * g, sg * dg)
-                            },
-                            a,
-                            bnd,
-                        );
-                        let fm = force(&self.state_on(s, omega, tm));
-                        fmin = fmin.min(fm);
-                        fmax = fmax.max(fm);
-                        n_force += 1;
-                    }
-                    gprev = gb;
-                }
                 // Quadrature on [a, bnd].
                 let half = 0.5 * (bnd - a);
                 let mid = 0.5 * (bnd + a);
@@ -764,7 +867,6 @@ impl PiecewiseMesh {
                         ck = cn;
                     }
                 }
-                yprev = yb;
             }
         }
         let mean = sum_x / period;
@@ -814,12 +916,13 @@ impl PiecewiseMesh {
         // quadrature of k f(x) (the damping force 2ζ x' averages to 0 over a period), the
         // separated fraction from the contact pieces; `samples` counts the evaluations.
         let force = strutt_model::ForceStats {
-            min: fmin,
+            min: ext.force[0],
             mean: mean_force,
-            max: fmax,
+            max: ext.force[1],
             separation_fraction: sep / period,
-            samples: n_force,
+            samples: ext.force_evaluations,
         };
+        let [xmin, xmax] = ext.x;
         Ok(PeriodicResponse {
             force,
             omega,
@@ -829,6 +932,8 @@ impl PiecewiseMesh {
             max: xmax,
             peak_to_peak: xmax - xmin,
             amplitude: 0.5 * (xmax - xmin),
+            velocity_min: ext.v[0],
+            velocity_max: ext.v[1],
             rms,
             harmonic_amplitudes,
             contact,
@@ -1029,42 +1134,8 @@ pub fn linear_curve_exact(params: &Params, opts: &FrcOptions) -> Result<Vec<Line
         let y0 = mesh.linear_orbit(w)?;
         let mut segs: Vec<Segment> = Vec::new();
         mesh.walk(w, y0, false, |s| segs.push(*s))?;
-        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-        // Extrema by the same exact search as `analyze` (dense sub-intervals + x' = 0).
-        for s in &segs {
-            let len = s.t1 - s.t0;
-            let sub = ((len * (1.0f64.max(mesh.nmax * w)) / 0.2).ceil() as usize).max(1);
-            let mut yprev = s.y0;
-            lo = lo.min(yprev[0]);
-            hi = hi.max(yprev[0]);
-            let seg = Seg { k: s.k_eff, c: s.c };
-            for j in 0..sub {
-                let a = s.t0 + len * j as f64 / sub as f64;
-                let bnd = if j + 1 == sub {
-                    s.t1
-                } else {
-                    s.t0 + len * (j + 1) as f64 / sub as f64
-                };
-                let yb = mesh.state_on(s, w, bnd);
-                lo = lo.min(yb[0]);
-                hi = hi.max(yb[0]);
-                if yprev[1] * yb[1] < 0.0 {
-                    let sg = if yprev[1] < 0.0 { 1.0 } else { -1.0 };
-                    let tm = mesh.newton_root(
-                        |t| {
-                            let y = mesh.state_on(s, w, t);
-                            (sg * y[1], sg * mesh.accel(seg, w, t, &y))
-                        },
-                        a,
-                        bnd,
-                    );
-                    let ym = mesh.state_on(s, w, tm);
-                    lo = lo.min(ym[0]);
-                    hi = hi.max(ym[0]);
-                }
-                yprev = yb;
-            }
-        }
+        // Extrema by the same located search as `analyze`.
+        let [lo, hi] = mesh.extrema_of(w, &segs).x;
         out.push(LinearPoint {
             omega: w,
             amplitude: 0.5 * (hi - lo),

@@ -90,6 +90,13 @@ pub struct PeriodicResponse {
     pub peak_to_peak: f64,
     /// Half peak-to-peak.
     pub amplitude: f64,
+    /// min x' = dx/dτ over the period (located: the exact flow at the segment ends and the
+    /// zeros of x''; harmonic balance at the zeros of the series' x'').
+    #[serde(default)]
+    pub velocity_min: f64,
+    /// max x' = dx/dτ over the period (located as `velocity_min`).
+    #[serde(default)]
+    pub velocity_max: f64,
     /// RMS about the mean, sqrt(Σ (a_k² + b_k²)/2).
     pub rms: f64,
     /// Harmonic amplitudes and phases, k = 1..H.
@@ -311,6 +318,8 @@ pub fn analyze_orbit(
         liouville_residual: fr.liouville_residual,
     };
     let mf = mean_force(hb, z);
+    // x' = Ω dx/dθ.
+    let (dmin, dmax) = fourier::derivative_extrema(z);
     Ok(PeriodicResponse {
         omega,
         harmonics: h,
@@ -319,6 +328,8 @@ pub fn analyze_orbit(
         max,
         peak_to_peak: max - min,
         amplitude: 0.5 * (max - min),
+        velocity_min: omega * dmin,
+        velocity_max: omega * dmax,
         rms: rms_about_mean(z),
         harmonic_amplitudes: (1..=h)
             .map(|k| {

@@ -30,7 +30,8 @@ period doublings (a multiplier through −1) and grazing (min x = b: contact los
 min x = −b: back-side contact begins) are located and refined.
 
 Writes into --out (default reports/out/<case>/frc):
-  branch.json        points (omega, amplitude = half peak-to-peak, xmax, xmin, rms, stable,
+  branch.json        points (omega, amplitude = half peak-to-peak, xmax, xmin, xdot_max,
+                     xdot_min (x' = dx/dτ), rms, stable,
                      multipliers, contact, harmonics, …), folds, period_doublings,
                      grazing, outcome, complete, the zero-backlash curve, parameters,
                      options and version
@@ -120,6 +121,8 @@ fn branch_csv(frc: &Frc, scales: Option<&strutt_model::Scales>) -> String {
         "amplitude",
         "xmax",
         "xmin",
+        "xdot_max",
+        "xdot_min",
         "mean",
         "rms",
         "stable",
@@ -152,6 +155,8 @@ fn branch_csv(frc: &Frc, scales: Option<&strutt_model::Scales>) -> String {
             n(p.amplitude),
             n(p.xmax),
             n(p.xmin),
+            n(p.xdot_max),
+            n(p.xdot_min),
             n(p.mean),
             n(p.rms),
             p.stable.to_string(),
@@ -298,7 +303,7 @@ pub fn run(args: Args) -> Result<u8, CliError> {
     if args.json {
         print!("{json}");
     } else {
-        print!("{}", summary(&frc, &out, compute_ms));
+        print!("{}", summary(&frc, &out, compute_ms, !args.no_charts));
     }
     if frc.complete {
         let opts = strutt_hb::ResponseOptions {
@@ -536,7 +541,7 @@ fn extremes_chart(frc: &Frc, title: &str, b: f64) -> Chart {
     })
 }
 
-fn summary(frc: &Frc, out: &Path, ms: f64) -> String {
+fn summary(frc: &Frc, out: &Path, ms: f64, charts: bool) -> String {
     use std::fmt::Write;
     let mut s = String::new();
     let n = frc.points.len();
@@ -597,8 +602,13 @@ fn summary(frc: &Frc, out: &Path, ms: f64) -> String {
     );
     let _ = writeln!(
         s,
-        "wrote {}/branch.json, frc.svg/.png, frc_extremes.svg/.png",
-        out.display()
+        "wrote {}/branch.json, branch.csv{}",
+        out.display(),
+        if charts {
+            ", frc.svg/.png, frc_extremes.svg/.png"
+        } else {
+            ""
+        }
     );
     s
 }

@@ -10,7 +10,10 @@ The solver is chosen from the stiffness shape, exactly as in `strutt frc`:
   rectangular or constant stiffness: shooting on the exact piecewise flow (closed-form
     matrix exponentials between the stiffness and contact switches, contact switches
     located by root finding), exact monodromy; nothing is truncated, --harmonics is unused
-    (32 harmonics of the exact orbit are reported);
+    (32 harmonics of the exact orbit are reported); the extremes of x, x' and the mesh force
+    are located on each closed-form segment (its ends, each side of every switch, and the
+    zeros of x', x'' resp. F' by root finding), so the free ringing after each stiffness
+    jump is caught at any speed;
   cosine (κ > 0) or Fourier stiffness: harmonic balance,
     x(τ) = a₀ + Σ_{k≤H} (a_k cos kΩτ + b_k sin kΩτ).
 Newton starts from the orbit with the teeth in contact all period (the exact flow, if that
@@ -20,8 +23,8 @@ Truncation (harmonic balance only), the same rule as `strutt frc`: H = --harmoni
 estimated relative truncation error is below 1e-4 with backlash, 1e-12 without, up to
 H = 120. If the cap is reached first, the result is still printed with its estimate, a
 warning names --harmonics, and the exit code is 3. With backlash, the dead-zone force is integrated exactly
-between the located switching times x = ±b. Prints mean, min, max, peak-to-peak, RMS
-about the mean, harmonic amplitudes, contact state (no impact / single-sided impact =
+between the located switching times x = ±b. Prints mean, min, max, peak-to-peak, the
+extremes of x' = dx/dτ, RMS about the mean, harmonic amplitudes, contact state (no impact / single-sided impact =
 tooth separation / double-sided impact = back-side contact) with the separated fraction
 of the period, and the Floquet multipliers and verdict of the orbit, plus two checks:
 the mean-force identity ⟨k f(x)⟩ = F̄ and the Liouville residual of the monodromy.
@@ -202,6 +205,11 @@ fn table(name: &str, p: &strutt_model::Params, r: &PeriodicResponse) -> String {
         s,
         "  peak-to-peak    {:>14.8}   (amplitude {:.8})",
         r.peak_to_peak, r.amplitude
+    );
+    let _ = writeln!(
+        s,
+        "  x' min / max    {:>14.8} / {:.8}   (x' = dx/dτ)",
+        r.velocity_min, r.velocity_max
     );
     let _ = writeln!(s, "  RMS about mean  {:>14.8}", r.rms);
     let contact = match r.contact {
