@@ -89,6 +89,8 @@ enum Command {
     Preload(cmd::preload::Args),
     /// Reversal of a whole drive ([drive] case): lost motion, mesh forces, contact states.
     Reverse(cmd::reverse::Args),
+    /// Mesh stiffness, transmission error and load sharing from the tooth design ([mesh] case).
+    Mesh(cmd::mesh::Args),
 }
 
 /// The command tree with negative numbers accepted as values everywhere (`--fbar -0.5`,
@@ -151,6 +153,7 @@ fn main() -> ExitCode {
         Command::Modes(a) => cmd::modes::run(a),
         Command::Preload(a) => cmd::preload::run(a),
         Command::Reverse(a) => cmd::reverse::run(a),
+        Command::Mesh(a) => cmd::mesh::run(a),
     };
     // Flush stdout and collect a write failure: a closed pipe (`| head`) ends quietly with
     // exit 3, any other failure (`> /dev/full`) says so on stderr.

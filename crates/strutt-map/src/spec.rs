@@ -286,6 +286,13 @@ impl MapSpec {
         {
             return Err(MapError::NotCosine);
         }
+        if self.kind == Plane::OmegaKappa
+            && matches!(self.base.stiffness, MeshStiffness::Tabulated(_))
+        {
+            return Err(MapError::Options(
+                "an Ω × κ map cannot scale a tabulated stiffness yet: use an Ω × ζ map".into(),
+            ));
+        }
         self.options
             .floquet
             .validate()

@@ -9,7 +9,9 @@
 //! - parametric (Mathieu) resonance of order n: f_e = 2 f_k / n, i.e. Ω = 2/n, at
 //!   n_rpm = 120 f_k / (n Z1): the horizontal line 2 f_k / n meets the mesh line f_e.
 //!
-//! Every crossing inside the speed range is listed, in ascending speed.
+//! Every crossing inside the speed range is listed, in ascending speed; [`rank_crossings`]
+//! orders them by the excitation of their order for their mode (from a list of per-mode,
+//! per-order excitations), so a chart or a text can show the ones that matter.
 
 use crate::error::{ModelError, check};
 use serde::{Deserialize, Serialize};
@@ -190,6 +192,82 @@ pub fn campbell(
     })
 }
 
+/// What excites one mode, per order: `forced[j − 1]` the forcing that mesh order j carries
+/// into the mode at its forced resonance, `parametric[n − 1]` the parametric excitation of its
+/// tongue n (each already weighted by how much the mode loads the mesh or meshes; orders
+/// beyond the vectors carry none). Nothing here is specific to one mesh: a gear train gives
+/// one entry per mode.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ModeExcitation {
+    /// Forced excitation of mesh order j = 1, 2, … (index j − 1).
+    pub forced: Vec<f64>,
+    /// Parametric excitation of tongue n = 1, 2, … (index n − 1).
+    pub parametric: Vec<f64>,
+}
+
+impl ModeExcitation {
+    /// The excitation of a crossing of this mode (0 for an order it does not list).
+    pub fn of(&self, kind: CrossingKind, order: usize) -> f64 {
+        let v = match kind {
+            CrossingKind::Forced => &self.forced,
+            CrossingKind::Parametric => &self.parametric,
+        };
+        order
+            .checked_sub(1)
+            .and_then(|i| v.get(i))
+            .copied()
+            .unwrap_or(0.0)
+    }
+}
+
+/// One crossing in a ranking: its index in [`Campbell::crossings`], its kind, the excitation
+/// of its order for its mode, and its rank among the crossings of its kind (0: strongest).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct RankedCrossing {
+    /// Index into the diagram's crossings.
+    pub index: usize,
+    /// Forced or parametric.
+    pub kind: CrossingKind,
+    /// Excitation of the crossing ([`ModeExcitation::of`]).
+    pub excitation: f64,
+    /// Rank among the crossings of the same kind, 0 = largest excitation.
+    pub rank: usize,
+}
+
+/// Rank the crossings of `c` by excitation, each kind separately (forced and parametric
+/// excitations are not in the same units): `excitation[k]` is what excites mode k (the
+/// modes' order in `c.modes`; a mode without an entry carries none). Forced crossings come
+/// first, then parametric; within a kind by decreasing excitation, ties by speed (the
+/// diagram's order). Every crossing is kept; cutting the list is the caller's choice.
+pub fn rank_crossings(c: &Campbell, excitation: &[ModeExcitation]) -> Vec<RankedCrossing> {
+    let mut out: Vec<RankedCrossing> = c
+        .crossings
+        .iter()
+        .enumerate()
+        .map(|(index, x)| RankedCrossing {
+            index,
+            kind: x.kind,
+            excitation: excitation
+                .get(x.mode)
+                .map_or(0.0, |e| e.of(x.kind, x.order)),
+            rank: 0,
+        })
+        .collect();
+    out.sort_by(|a, b| {
+        (a.kind as u8)
+            .cmp(&(b.kind as u8))
+            .then(b.excitation.total_cmp(&a.excitation))
+            .then(a.index.cmp(&b.index))
+    });
+    let mut counts = [0usize; 2];
+    for r in &mut out {
+        let k = r.kind as usize;
+        r.rank = counts[k];
+        counts[k] += 1;
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -249,6 +327,65 @@ mod tests {
         assert!(c.crossings.windows(2).all(|w| w[0].rpm <= w[1].rpm));
         assert_eq!(c.mesh_orders, 14);
         assert_eq!(c.parametric_orders, 28);
+    }
+
+    /// Ranking: two modes with their own excitation per order; every crossing kept, each kind
+    /// by decreasing excitation (hand-computed order), ranks counted per kind.
+    #[test]
+    fn ranking_by_excitation_per_kind() {
+        let modes = [
+            Mode {
+                label: "a".into(),
+                hz: 100.0,
+            },
+            Mode {
+                label: "b".into(),
+                hz: 300.0,
+            },
+        ];
+        let c = campbell(
+            &modes,
+            10,
+            &CampbellOptions {
+                rpm: [100.0, 1000.0],
+                mesh_orders: Some(3),
+                parametric_orders: Some(2),
+            },
+        )
+        .unwrap();
+        // Crossings (see several_modes_and_bad_input): a j3, a j2, a j1, b j3, a n2, b j2.
+        let exc = [
+            ModeExcitation {
+                forced: vec![0.5, 0.1, 0.3],
+                parametric: vec![0.0, 0.2],
+            },
+            // Mode b loads the mesh less: its orders carry a tenth, and no j = 2 entry beyond.
+            ModeExcitation {
+                forced: vec![0.05, 0.4, 0.01],
+                parametric: vec![],
+            },
+        ];
+        let r = rank_crossings(&c, &exc);
+        assert_eq!(r.len(), c.crossings.len());
+        let got: Vec<(usize, CrossingKind, usize, f64, usize)> = r
+            .iter()
+            .map(|x| {
+                let cr = &c.crossings[x.index];
+                (cr.mode, cr.kind, cr.order, x.excitation, x.rank)
+            })
+            .collect();
+        use CrossingKind::*;
+        assert_eq!(
+            got,
+            vec![
+                (0, Forced, 1, 0.5, 0),
+                (1, Forced, 2, 0.4, 1),
+                (0, Forced, 3, 0.3, 2),
+                (0, Forced, 2, 0.1, 3),
+                (1, Forced, 3, 0.01, 4),
+                (0, Parametric, 2, 0.2, 0),
+            ]
+        );
     }
 
     #[test]

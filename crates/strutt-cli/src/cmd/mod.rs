@@ -11,6 +11,7 @@ pub mod map;
 pub mod map_drive;
 pub mod margin;
 pub mod merge;
+pub mod mesh;
 pub mod modes;
 pub mod params;
 pub mod preload;
