@@ -3,3 +3,5 @@
 //! the periodic forced response with every mesh closed, pre-load sizing for any pre-load
 //! pattern, and modal damping. Libraries return data; nothing here prints.
 pub mod modal;
+pub mod forced;
+pub mod preload;

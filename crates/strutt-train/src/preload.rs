@@ -1,0 +1,1 @@
+//! Pre-load sizing (in progress).
