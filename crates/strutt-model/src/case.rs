@@ -275,7 +275,7 @@ pub const MAX_CASE_BYTES: u64 = 1 << 20;
 pub const MAX_NAME_LEN: usize = 64;
 
 /// Read a case file of at most [`MAX_CASE_BYTES`] as UTF-8.
-fn read_capped(path: &Path) -> Result<String, ModelError> {
+pub fn read_capped(path: &Path) -> Result<String, ModelError> {
     use std::io::Read;
     let io = |message: String| ModelError::Io {
         path: path.display().to_string(),

@@ -24,3 +24,4 @@ pub mod simulate;
 pub mod simulate_drive;
 pub mod sweep;
 pub mod sweep_drive;
+pub mod train;

@@ -54,6 +54,53 @@ struct Output<'a> {
     rpm_range: Option<[f64; 2]>,
 }
 
+#[derive(Serialize)]
+struct TrainOutput<'a> {
+    #[serde(flatten)]
+    provenance: crate::cmd::train::TrainProvenance<'a>,
+    #[serde(flatten)]
+    result: &'a strutt_study::modes::ModesResult,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    rpm_range: Option<[f64; 2]>,
+}
+
+/// Resonances of each kind listed in the text (the JSON has all).
+const TEXT_TOP: usize = 12;
+
+/// `strutt modes` on a `[train]` or single-mesh case, through the application layer.
+fn run_train(args: &Args) -> Result<u8, CliError> {
+    use crate::cmd::train;
+    let case = strutt_study::TrainCase::load(&args.case)?;
+    let r = strutt_study::modes::modes_study(&case, args.orders, case.rpm_range)?;
+    if args.json {
+        let out = TrainOutput {
+            provenance: train::TrainProvenance::of(&case, &args.case),
+            result: &r,
+            rpm_range: case.rpm_range,
+        };
+        print!("{}", to_json(&out)?);
+        return Ok(0);
+    }
+    let mut s = String::new();
+    s.push_str(&format!(
+        "case: {} — {}\n",
+        case.name,
+        train::describe(&case.train)
+    ));
+    s.push_str(&train::statics_text(&case.train, &r.statics));
+    s.push_str(
+        "natural modes at mean stiffness in the static contact state, with modal damping:\n",
+    );
+    s.push_str(&train::modes_text(&case.train, &r.modes));
+    s.push_str(&format!(
+        "resonance speeds of the input body ({}), orders ≤ {}:\n",
+        case.train.bodies[case.train.input].name, args.orders
+    ));
+    s.push_str(&train::resonances_text(&r.forced, &r.parametric, TEXT_TOP));
+    print!("{s}");
+    Ok(0)
+}
+
 /// Run.
 pub fn run(args: Args) -> Result<u8, CliError> {
     if !(1..=32).contains(&args.orders) {
@@ -63,12 +110,9 @@ pub fn run(args: Args) -> Result<u8, CliError> {
         )));
     }
     let case_args = crate::common::CaseArgs::file_only(args.case.clone());
-    let case = drive::load(&case_args)?.ok_or_else(|| {
-        CliError::Input(format!(
-            "{}: `strutt modes` needs a [drive] case (the single mesh has one mode: see `strutt params`)",
-            args.case.display()
-        ))
-    })?;
+    let Some(case) = drive::load(&case_args)? else {
+        return run_train(&args);
+    };
     let modes = case.model.modes(case.engaged());
     let mut res = case.model.resonances(&modes, args.orders);
     res.sort_by(|a, b| a.rpm.total_cmp(&b.rpm));

@@ -1,0 +1,247 @@
+//! The gear-train commands' shared plumbing and text: loading any case as a train through
+//! the application layer (`strutt-study`), provenance, and the tables of statics, modes and
+//! ranked resonances.
+use crate::common::CliError;
+use serde::Serialize;
+use std::fmt::Write;
+use strutt_model::train::GearTrain;
+use strutt_model::train::statics::{ContactState, TrainStatics};
+use strutt_model::view::sig4;
+use strutt_study::modes::{ModeRow, Resonance, ResonanceKind};
+use strutt_study::{StudyError, TrainCase};
+
+impl From<StudyError> for CliError {
+    fn from(e: StudyError) -> Self {
+        match e {
+            StudyError::Input(m) => CliError::Input(m.to_string()),
+            StudyError::Numerical(s) => CliError::Numerical(s),
+        }
+    }
+}
+
+/// Provenance of every gear-train result.
+#[derive(Serialize)]
+pub struct TrainProvenance<'a> {
+    /// "strutt".
+    pub tool: &'static str,
+    /// Version.
+    pub version: &'static str,
+    /// Case name.
+    pub case: &'a str,
+    /// Case file.
+    pub case_file: String,
+    /// The case form the train came from.
+    pub form: strutt_study::CaseForm,
+    /// The validated train.
+    pub train: &'a GearTrain,
+    /// Reference natural frequency ω_ref (rad/s) of the first mesh alone: τ = ω_ref t.
+    pub omega_ref: f64,
+}
+
+impl<'a> TrainProvenance<'a> {
+    /// Provenance of `case` read from `path`.
+    pub fn of(case: &'a TrainCase, path: &std::path::Path) -> Self {
+        TrainProvenance {
+            tool: "strutt",
+            version: strutt_model::VERSION,
+            case: &case.name,
+            case_file: path.display().to_string(),
+            form: case.form,
+            train: &case.train,
+            omega_ref: case.train.scales().omega_ref,
+        }
+    }
+}
+
+/// One line describing the train: bodies, meshes, springs, and its common period.
+pub fn describe(train: &GearTrain) -> String {
+    let p = train.period_revs;
+    let cycles: Vec<String> = train
+        .meshes
+        .iter()
+        .map(|m| format!("{} {}", m.name, m.cycles_per_period))
+        .collect();
+    let count = |n: usize, what: &str| format!("{n} {what}{}", if n == 1 { "" } else { "s" });
+    format!(
+        "{}, {}, {}; input body {}; common period {} input revolution{} (mesh cycles: {})",
+        count(train.bodies.len(), "body").replace("bodys", "bodies"),
+        count(train.meshes.len(), "mesh").replace("meshs", "meshes"),
+        count(train.springs.len(), "spring"),
+        train.bodies[train.input].name,
+        if p.den == 1 {
+            format!("{}", p.num)
+        } else {
+            format!("{}/{}", p.num, p.den)
+        },
+        if p.num == 1 && p.den == 1 { "" } else { "s" },
+        cycles.join(", ")
+    )
+}
+
+/// The statics and release loads in words.
+pub fn statics_text(train: &GearTrain, st: &TrainStatics) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "statics at mean stiffness (pre-load {} N m):",
+        sig4(train.preload_magnitude())
+    );
+    for (m, mesh) in train.meshes.iter().enumerate() {
+        let state = match st.state[m] {
+            ContactState::Contact => "in contact",
+            ContactState::Open => "OPEN (teeth separated)",
+            ContactState::BackFlank => "on its BACK flank",
+        };
+        let _ = writeln!(
+            s,
+            "  mesh {:<8} {state:<24} F = {} N, deflection {} µm",
+            mesh.name,
+            sig4(st.force[m]),
+            sig4(st.deflection[m] * 1e6)
+        );
+    }
+    // The external torques at λ × their case values, in N m.
+    let at = |f: f64| -> String {
+        let t: Vec<String> = train
+            .torques
+            .iter()
+            .map(|t| format!("{} {} N m", t.name, sig4(f * t.torque)))
+            .collect();
+        t.join(", ")
+    };
+    let lets_go: Vec<String> = train
+        .meshes
+        .iter()
+        .zip(&st.release)
+        .filter_map(|(mesh, r)| {
+            let f = r.factor?;
+            Some(if r.preload_force == 0.0 {
+                format!(
+                    "mesh {} carries the load alone: it lets go as soon as the load reverses",
+                    mesh.name
+                )
+            } else if f > 0.0 {
+                format!(
+                    "mesh {} lets go when the external torques grow to {} × ({})",
+                    mesh.name,
+                    sig4(f),
+                    at(f)
+                )
+            } else {
+                format!(
+                    "mesh {} lets go when the external torques are reversed to {} × ({})",
+                    mesh.name,
+                    sig4(f),
+                    at(f)
+                )
+            })
+        })
+        .collect();
+    if !lets_go.is_empty() {
+        let _ = writeln!(s, "release, every mesh closed and the pre-load fixed:");
+        for l in lets_go {
+            let _ = writeln!(s, "  {l}");
+        }
+    }
+    s
+}
+
+/// The modes table.
+pub fn modes_text(train: &GearTrain, modes: &[ModeRow]) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "  #   f (Hz)      ζ (%)   strain energy in meshes / springs      mode"
+    );
+    for (i, m) in modes.iter().enumerate() {
+        let mut shares: Vec<String> = train
+            .meshes
+            .iter()
+            .zip(&m.mode.mesh_energy)
+            .filter(|(_, e)| **e >= 0.005)
+            .map(|(x, e)| format!("{} {:.0}%", x.name, 100.0 * e))
+            .collect();
+        shares.extend(
+            train
+                .springs
+                .iter()
+                .zip(&m.mode.spring_energy)
+                .filter(|(_, e)| **e >= 0.005)
+                .map(|(x, e)| format!("{} {:.0}%", x.name, 100.0 * e)),
+        );
+        let _ = writeln!(
+            s,
+            "  {:<3} {:<11} {:<7} {:<38} {}",
+            i,
+            sig4(m.mode.frequency_hz),
+            sig4(100.0 * m.damping_ratio),
+            shares.join(", "),
+            m.mode.label
+        );
+    }
+    s
+}
+
+/// The ranked resonances: the `top` strongest of each kind (the rest in the JSON).
+pub fn resonances_text(forced: &[Resonance], parametric: &[Resonance], top: usize) -> String {
+    let mut s = String::new();
+    let name = |r: &Resonance| match r.kind {
+        ResonanceKind::Forced => format!("forced  n = {:<2} mode {}", r.order, r.modes[0]),
+        ResonanceKind::Primary => format!("primary n = {:<2} mode {}", r.order, r.modes[0]),
+        ResonanceKind::Sum => format!(
+            "sum     n = {:<2} modes {} + {}",
+            r.order, r.modes[0], r.modes[1]
+        ),
+    };
+    let _ = writeln!(
+        s,
+        "parametric resonances, strongest first (r = excitation / damping to first order; r > 1: the tongue opens):"
+    );
+    if parametric.is_empty() {
+        let _ = writeln!(s, "  none (no stiffness variation)");
+    }
+    for r in parametric.iter().take(top) {
+        let _ = writeln!(
+            s,
+            "  {:>10} rpm  {:<28} meshes {:<10} r = {}{}",
+            sig4(r.rpm),
+            name(r),
+            r.meshes.join("+"),
+            sig4(r.strength),
+            if r.in_range {
+                "   ← inside rpm_range"
+            } else {
+                ""
+            }
+        );
+    }
+    if parametric.len() > top {
+        let _ = writeln!(s, "  … {} more in the JSON", parametric.len() - top);
+    }
+    let _ = writeln!(
+        s,
+        "forced resonances, strongest first (dynamic mesh deflection at resonance, first order):"
+    );
+    if forced.is_empty() {
+        let _ = writeln!(s, "  none (no STE and no stiffness variation under load)");
+    }
+    for r in forced.iter().take(top) {
+        let _ = writeln!(
+            s,
+            "  {:>10} rpm  {:<28} meshes {:<10} {} µm{}",
+            sig4(r.rpm),
+            name(r),
+            r.meshes.join("+"),
+            sig4(r.strength * 1e6),
+            if r.in_range {
+                "   ← inside rpm_range"
+            } else {
+                ""
+            }
+        );
+    }
+    if forced.len() > top {
+        let _ = writeln!(s, "  … {} more in the JSON", forced.len() - top);
+    }
+    s
+}

@@ -1,0 +1,16 @@
+//! strutt-study — the application layer: each analysis of a gear train is one function from
+//! a validated case to a typed result, with its guards (case size and name, speed range,
+//! work estimates) in the library so that every caller — the CLI, the Python package —
+//! gets them. Nothing here prints or writes files.
+//!
+//! - [`case`]: the one loader of every case form (`[train]`, `[drive]`, the single mesh's
+//!   `[gear]`) into a [`strutt_model::train::GearTrain`];
+//! - [`modes`]: statics, release loads, modes with modal damping, resonances ranked by their
+//!   excitation.
+
+pub mod case;
+pub mod error;
+pub mod modes;
+
+pub use case::{CaseForm, TrainCase};
+pub use error::StudyError;
