@@ -234,12 +234,17 @@ pub fn decode(path: &Path, bytes: &[u8]) -> Result<(BlockHeader, Vec<DriveRow>),
     Ok((header, rows))
 }
 
-/// Read and decode the drive block file at `path`.
+/// Largest payload of a drive block file (bytes): the largest drive map
+/// ([`crate::drive::MAX_POINTS`] points) at twice its per-point memory estimate
+/// ([`crate::drive::BYTES_PER_POINT`]), more than its rows, points and boundaries encode to.
+pub const MAX_DRIVE_BLOCK_PAYLOAD_BYTES: u64 =
+    2 * crate::drive::MAX_POINTS as u64 * crate::drive::BYTES_PER_POINT as u64;
+
+/// Read and decode the drive block file at `path` (lengths bounded before reading, see
+/// [`MAX_DRIVE_BLOCK_PAYLOAD_BYTES`]).
 pub fn read_block(path: &Path) -> Result<(BlockHeader, Vec<DriveRow>), ShardError> {
-    let bytes = std::fs::read(path).map_err(|e| ShardError::Io {
-        path: path.to_path_buf(),
-        message: format!("cannot read: {e}"),
-    })?;
+    let bytes =
+        crate::shard::read_block_bytes(path, DRIVE_BLOCK_MAGIC, MAX_DRIVE_BLOCK_PAYLOAD_BYTES)?;
     decode(path, &bytes)
 }
 

@@ -709,12 +709,86 @@ pub fn decode(path: &Path, bytes: &[u8]) -> Result<(BlockHeader, Block), ShardEr
     Ok((header, block))
 }
 
-/// Read and decode the block file at `path`.
-pub fn read_block(path: &Path) -> Result<(BlockHeader, Block), ShardError> {
-    let bytes = std::fs::read(path).map_err(|e| ShardError::Io {
+/// Largest payload of a single-mesh block file (bytes): every point of the largest map the
+/// raster memory cap admits ([`crate::spec::DEFAULT_MEMORY_CAP`] /
+/// [`crate::spec::RASTER_BYTES_PER_CELL`] points of [`BYTES_PER_POINT`] bytes).
+pub const MAX_BLOCK_PAYLOAD_BYTES: u64 =
+    crate::spec::DEFAULT_MEMORY_CAP / crate::spec::RASTER_BYTES_PER_CELL * BYTES_PER_POINT as u64;
+
+/// Read a block file (single-mesh or drive, told by `magic`) with every length bounded
+/// before it is read: the 20-byte prefix (magic, layout version, header length) first, so
+/// that a device such as /dev/zero or a foreign file is refused after 20 bytes; then the
+/// header (at most `MAX_HEADER_BYTES`), the payload length (at most `max_payload`), and
+/// exactly the payload and checksum it announces (a longer file is refused). The bytes
+/// returned are the whole file, for `decode`.
+pub(crate) fn read_block_bytes(
+    path: &Path,
+    magic: &[u8; 8],
+    max_payload: u64,
+) -> Result<Vec<u8>, ShardError> {
+    use std::io::Read;
+    let io = |e: std::io::Error| ShardError::Io {
         path: path.to_path_buf(),
         message: format!("cannot read: {e}"),
-    })?;
+    };
+    let corrupt = |reason: String| ShardError::Corrupt {
+        path: path.to_path_buf(),
+        reason,
+    };
+    let mut f = std::fs::File::open(path).map_err(io)?;
+    let mut bytes = Vec::new();
+    let mut read_more = |bytes: &mut Vec<u8>, n: u64| -> Result<(), ShardError> {
+        let before = bytes.len() as u64;
+        (&mut f).take(n).read_to_end(bytes).map_err(io)?;
+        if bytes.len() as u64 - before != n {
+            return Err(corrupt(format!(
+                "{} bytes, cut short (its lengths announce more)",
+                bytes.len()
+            )));
+        }
+        Ok(())
+    };
+    const PREFIX: u64 = 8 + 4 + 8;
+    read_more(&mut bytes, PREFIX)?;
+    if &bytes[..8] != magic {
+        return Err(corrupt(format!(
+            "not a strutt {} file (bad magic)",
+            if magic == BLOCK_MAGIC {
+                "block"
+            } else {
+                "drive block"
+            }
+        )));
+    }
+    let hlen = u64::from_le_bytes(bytes[12..20].try_into().unwrap_or([0; 8]));
+    if hlen > MAX_HEADER_BYTES {
+        return Err(corrupt(format!(
+            "header length {hlen} is over the cap of {MAX_HEADER_BYTES} bytes"
+        )));
+    }
+    read_more(&mut bytes, hlen + 8)?;
+    let at = bytes.len() - 8;
+    let plen = u64::from_le_bytes(bytes[at..].try_into().unwrap_or([0; 8]));
+    if plen > max_payload {
+        return Err(corrupt(format!(
+            "payload length {plen} is over the block-file cap of {max_payload} bytes"
+        )));
+    }
+    read_more(&mut bytes, plen + 8)?;
+    let mut extra = [0u8; 1];
+    if f.read(&mut extra).map_err(io)? != 0 {
+        return Err(corrupt(format!(
+            "longer than its lengths announce ({} bytes)",
+            bytes.len()
+        )));
+    }
+    Ok(bytes)
+}
+
+/// Read and decode the block file at `path` (lengths bounded before reading, see
+/// [`MAX_BLOCK_PAYLOAD_BYTES`]).
+pub fn read_block(path: &Path) -> Result<(BlockHeader, Block), ShardError> {
+    let bytes = read_block_bytes(path, BLOCK_MAGIC, MAX_BLOCK_PAYLOAD_BYTES)?;
     decode(path, &bytes)
 }
 
@@ -1104,5 +1178,60 @@ mod tests {
         assert_eq!(fnv1a64(b""), 0xcbf29ce484222325);
         assert_eq!(fnv1a64(b"a"), 0xaf63dc4c8601ec8c);
         assert_eq!(fnv1a64(b"foobar"), 0x85944171f73967e8);
+    }
+
+    #[test]
+    fn block_reads_are_bounded_before_reading() {
+        // /dev/zero (endless) is refused at its magic, after 20 bytes.
+        if Path::new("/dev/zero").exists() {
+            let e = read_block(Path::new("/dev/zero")).unwrap_err().to_string();
+            assert!(e.contains("bad magic"), "{e}");
+        }
+        let d = std::env::temp_dir().join(format!("strutt-shard-cap-{}", std::process::id()));
+        std::fs::create_dir_all(&d).unwrap();
+        let p = d.join("big.shard");
+        // A payload length over the cap is refused from the lengths alone.
+        let mut b = BLOCK_MAGIC.to_vec();
+        b.extend_from_slice(&BLOCK_FORMAT.to_le_bytes());
+        b.extend_from_slice(&2u64.to_le_bytes());
+        b.extend_from_slice(b"{}");
+        b.extend_from_slice(&(MAX_BLOCK_PAYLOAD_BYTES + 1).to_le_bytes());
+        std::fs::write(&p, &b).unwrap();
+        let e = read_block(&p).unwrap_err().to_string();
+        assert!(e.contains("over the block-file cap"), "{e}");
+        // A header length over its cap likewise.
+        let mut b = BLOCK_MAGIC.to_vec();
+        b.extend_from_slice(&BLOCK_FORMAT.to_le_bytes());
+        b.extend_from_slice(&(MAX_HEADER_BYTES + 1).to_le_bytes());
+        std::fs::write(&p, &b).unwrap();
+        let e = read_block(&p).unwrap_err().to_string();
+        assert!(e.contains("header length"), "{e}");
+        // A good block with trailing bytes is refused; the block itself reads back.
+        let h = BlockHeader::new(
+            BlockKind::Shard {
+                shard: ShardId { k: 1, n: 1 },
+            },
+            [1, 1],
+            0..1,
+            CostModel::default(),
+            serde_json::json!({"t": 1}),
+        );
+        let blk = Block {
+            range: 0..1,
+            trace: vec![1.0],
+            det: vec![0.5],
+            rho: vec![0.9],
+            residual: vec![0.0],
+            class: vec![0],
+        };
+        let good = encode(&h, &blk);
+        std::fs::write(&p, &good).unwrap();
+        assert_eq!(read_block(&p).unwrap().1.rho, vec![0.9]);
+        let mut longer = good.clone();
+        longer.push(0);
+        std::fs::write(&p, &longer).unwrap();
+        let e = read_block(&p).unwrap_err().to_string();
+        assert!(e.contains("longer than"), "{e}");
+        let _ = std::fs::remove_dir_all(&d);
     }
 }
