@@ -22,19 +22,36 @@ Resonance speeds (pinion rpm; mesh frequency f_e = Z_p · rpm / 60):
   Difference combinations do not destabilise (K(t) is symmetric at every instant).
   Speeds inside [margin] rpm_range are marked.
 
+Any gear train ([train] cases, and the single mesh of a [gear] case):
+  statics at mean stiffness with each mesh's contact state and the factor on the external
+  torques at which each mesh lets go (λ < 0: a reversed load); the modes with their modal
+  damping ratio (from the damped eigenvalues) and the share of each mesh and spring in the
+  strain energy; every resonance up to --orders ranked by its first-order excitation:
+    parametric (primary i = j, sum i ≠ j) at n f_m = f_i + f_j, by
+      r = |Σ_m κ_{m,n} k̄_m (ψ_i·g_m)(ψ_j·g_m) e^{−2πinγ_m}| / (2 ω_i ω_j) / (2 sqrt(ζ_i ζ_j))
+      (r > 1: the tongue opens, to first order; one mesh: r = κ_n / (4ζ));
+    forced at n f_m = f_i, by the dynamic mesh deflection at resonance (µm) from the STE and
+      the stiffness variation under the static force.
+  Meshes at one frequency add coherently with their phases γ_m. The text lists the strongest
+  12 of each kind; the JSON has all.
+
 Output and exit codes:
-  --json: tool, version, case, drive, statics, contact_state, modes, resonances, rpm_range.
-  Exit 0; 2 on bad input (e.g. not a [drive] case).
+  --json ([drive]): tool, version, case, drive, statics, contact_state, modes, resonances,
+  rpm_range. --json ([train], [gear]): tool, version, case, case_file, form, train, omega_ref,
+  statics, modes, forced, parametric, rpm_range.
+  Exit 0; 2 on bad input (the message names the key).
 
 Examples:
   strutt modes reports/cases/dual_pinion.toml
-  strutt modes reports/cases/dual_pinion.toml --orders 6 --json";
+  strutt modes reports/cases/dual_pinion.toml --orders 6 --json
+  strutt modes reports/cases/robot_joint.toml
+  strutt modes reports/cases/two_stage.toml --orders 8";
 
 /// Natural modes of the whole drive and the resonance speeds they imply.
 #[derive(Debug, clap::Args)]
 #[command(after_long_help = GUIDE)]
 pub struct Args {
-    /// Case file with a [drive] table.
+    /// Case file: [train], [drive] or [gear].
     case: std::path::PathBuf,
     /// Print one JSON object instead of text.
     #[arg(long)]
