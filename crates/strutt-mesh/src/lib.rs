@@ -12,6 +12,7 @@
 //! * the load sharing solved exactly at every mesh position (only closed slices carry load),
 //!   the mesh stiffness k(θ) = dW/dδ at that load, the loaded and the unloaded transmission
 //!   error, the load per tooth pair and along the face ([`solve`]);
+//! * a design study of the excitation against one design variable ([`study`]);
 //! * the result as a tabulated mesh shape (`strutt_model::MeshStiffness::Tabulated`, mean 1)
 //!   with its Fourier coefficients, which every analysis takes like any other shape.
 //!
@@ -22,8 +23,10 @@ pub mod geometry;
 pub mod input;
 pub mod pair;
 pub mod solve;
+pub mod study;
 
 pub use geometry::Geometry;
 pub use input::{FlankModification, MeshInput, PairModel, Relief, ReliefShape};
 pub use pair::PairStiffness;
 pub use solve::{Mesh, MeshError, MeshResult, Position, Summary};
+pub use study::{StudyPoint, Variable, study};

@@ -374,3 +374,60 @@ fn bad_designs_name_their_key() {
     let rb1 = 0.5 * 19.0 * 4.0 * 20f64.to_radians().cos() * 1e-3;
     assert!((mesh.load_n - 100.0 / rb1).abs() < 1e-9);
 }
+
+/// A study over the tip-relief amount at a fixed load (the dual of the load sweep): with the
+/// constant pair stiffness, no line-load factor and the long relief the study adds, the TE
+/// peak-to-peak is piecewise linear in C_a with its zero at C* = W / (c b). The grid (step
+/// 0.0507 C*) has its nearest point 1.3 % above C* and the next 3.8 % below: the nearest is the
+/// lowest unless the two slopes differ by more than 3×, so the study's minimum must be there.
+#[test]
+fn tip_relief_study_has_its_minimum_at_the_deflection() {
+    let mut m = spur();
+    m.stiffness_model = PairModel::Constant;
+    m.line_load_factor = false;
+    let mesh = Mesh::new(&m, "mesh").unwrap();
+    let c = mesh.pair_stiffness(3000.0).unwrap();
+    let c_star = 3000.0 / (c.c_gamma_alpha / mesh.geometry.eps_alpha * 15.0);
+    let values: Vec<f64> = (0..=40).map(|i| i as f64 * 0.05 * c_star * 1.013).collect();
+    let pts =
+        strutt_mesh::study(&m, strutt_mesh::Variable::TipReliefUm, &values, "--vary").unwrap();
+    let best = pts
+        .iter()
+        .min_by(|a, b| a.te_pp_loaded_um.total_cmp(&b.te_pp_loaded_um))
+        .unwrap();
+    let nearest = values
+        .iter()
+        .copied()
+        .min_by(|a, b| (a - c_star).abs().total_cmp(&(b - c_star).abs()))
+        .unwrap();
+    assert_eq!(best.value, nearest, "{} vs C* = {c_star}", best.value);
+    // Without relief the p-p is the rectangular wave's W (1/k_s − 1/k_d) = W/(c b) / 2 = C*/2.
+    assert!((pts[0].te_pp_loaded_um / (0.5 * c_star) - 1.0).abs() < 1e-12);
+}
+
+/// A study over the face width: ε_β = b tan β_b / p_bt is linear in b (1e-12), and at the
+/// integer overlap ratio ε_β = 1 the constant-stiffness helical mesh has a constant k (every
+/// κ_j < 1e-9 of k_m: the contact-line length does not vary).
+#[test]
+fn face_width_study_gives_constant_stiffness_at_integer_overlap() {
+    let mut m = helical(20.0, 30.0);
+    m.stiffness_model = PairModel::Constant;
+    let g = Mesh::new(&m, "mesh").unwrap().geometry;
+    let b1 = g.base_pitch_mm / g.base_helix_angle_deg.to_radians().tan();
+    let values = [0.5 * b1, b1, 1.5 * b1];
+    let pts =
+        strutt_mesh::study(&m, strutt_mesh::Variable::FaceWidthMm, &values, "--vary").unwrap();
+    for (p, b) in pts.iter().zip(values) {
+        assert!((p.eps_beta / (b / b1) - 1.0).abs() < 1e-12);
+    }
+    assert!(pts[1].kappa.iter().all(|&k| k < 1e-9), "{:?}", pts[1].kappa);
+    assert!(pts[0].kappa[0] > 1e-3 && pts[2].kappa[0] > 1e-3);
+    // A bad value names the study point and the key.
+    let e = strutt_mesh::study(&m, strutt_mesh::Variable::HelixAngleDeg, &[50.0], "--vary")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("--vary helix_angle_deg = 50 → mesh.helix_angle_deg"),
+        "{e}"
+    );
+}
