@@ -60,6 +60,106 @@ pub type V3 = [f64; DOF];
 /// A 3×3 matrix, row-major.
 pub type M3 = [[f64; DOF]; DOF];
 
+/// Largest tooth count of a pinion or the bull gear (a hunting-tooth period of larger counts
+/// is beyond any analysis; real gears stay below a few thousand teeth).
+pub const MAX_TEETH: u32 = 100_000;
+/// Module range (mm): watch gears (≈ 0.05 mm) to the largest mill and kiln girth gears.
+pub const MODULE_MM_RANGE: (f64, f64) = (0.01, 1000.0);
+/// Pressure-angle range (degrees): involute gears are cut at 14.5–30°.
+pub const PRESSURE_ANGLE_DEG_RANGE: (f64, f64) = (5.0, 45.0);
+/// Inertia range (kg m²) of a pinion chain or the bull gear.
+pub const INERTIA_RANGE: (f64, f64) = (1e-12, 1e12);
+/// Mean mesh-stiffness range (N/m): plastic micro gears to the stiffest steel meshes.
+pub const MESH_STIFFNESS_RANGE: (f64, f64) = (1e3, 1e13);
+/// Worm-stage torsional-stiffness range (N m/rad).
+pub const WORM_STIFFNESS_RANGE: (f64, f64) = (1e-3, 1e13);
+/// Largest pre-load or load torque magnitude (N m).
+pub const MAX_TORQUE: f64 = 1e9;
+/// Largest pinion speed (rpm).
+pub const MAX_RPM: f64 = 1e6;
+/// Largest backlash 2b and STE amplitude, in modules (a tooth is π/2 modules thick: a
+/// clearance or a transmission error of a whole module is no longer a gear mesh).
+pub const MAX_CLEARANCE_MODULES: f64 = 1.0;
+/// Largest number of periods of the drive's fastest free vibration that one mesh period may
+/// hold: the single-mesh bound 1 / [`crate::MIN_OMEGA`] (every solver's work per mesh period
+/// grows with it), applied to the fastest mode instead of the one mesh's ω_n.
+pub const MAX_FAST_CYCLES_PER_MESH_PERIOD: f64 = 1.0 / crate::MIN_OMEGA;
+/// Work bound of the drive's harmonic-balance solves (pre-load sizing and the response
+/// cross-check of cosine, Fourier and tabulated meshes), in 3×3 block operations per speed:
+/// the banded solve with H = 4 (J + N) harmonics and band J costs (8 (J + N) + 1) J²
+/// (J the highest stiffness order, N the highest STE order). 4.2e6 is J = 64 with N = 64,
+/// about 0.4 s per speed on the build machine (J = 200, N = 1 measured 6.7 s per speed).
+pub const MAX_HB_BLOCK_WORK: f64 = 4.2e6;
+/// Relative tolerance of the statics' contact-state consistency (deflections within this
+/// fraction of the static deflection of zero count as contact: exactly at the release load
+/// the unloaded mesh's deflection is zero up to rounding).
+pub const STATICS_CONTACT_TOL: f64 = 1e-9;
+/// Smallest equilibrated determinant of the statics' stiffness matrix (below: singular).
+pub const STATICS_SINGULAR_DET: f64 = 1e-12;
+
+/// `v` in `[lo, hi]` (finite), or the range error naming `field` and `why`.
+fn in_range(field: &str, v: f64, (lo, hi): (f64, f64), why: &str) -> Result<f64, ModelError> {
+    if v.is_finite() && v >= lo && v <= hi {
+        Ok(v)
+    } else {
+        Err(ModelError::range(
+            field,
+            v,
+            format!(
+                "in [{}, {}]{why}",
+                crate::fmt_value(lo),
+                crate::fmt_value(hi)
+            ),
+        ))
+    }
+}
+
+/// A positive `v` at most `max` (in `unit`).
+fn at_most(field: &str, v: f64, max: f64, unit: &str) -> Result<f64, ModelError> {
+    if v <= max {
+        Ok(v)
+    } else {
+        Err(ModelError::range(
+            field,
+            v,
+            format!("> 0 and ≤ {} {unit}", crate::fmt_value(max)),
+        ))
+    }
+}
+
+/// A tooth count in `[1, MAX_TEETH]`.
+fn check_teeth(field: &str, z: u32) -> Result<(), ModelError> {
+    if (1..=MAX_TEETH).contains(&z) {
+        Ok(())
+    } else {
+        Err(ModelError::range(
+            field,
+            f64::from(z),
+            format!("an integer in [1, {MAX_TEETH}]"),
+        ))
+    }
+}
+
+/// The highest harmonic order of a stiffness shape that the harmonic balance resolves
+/// (0 for a constant or piecewise-constant shape, which take the exact flow instead) and
+/// the key that sets it.
+fn stiffness_order(shape: &MeshStiffness, field: &str) -> (u32, String) {
+    match shape {
+        MeshStiffness::Rectangular { .. } => (0, field.to_string()),
+        MeshStiffness::Fourier { harmonics } => harmonics
+            .iter()
+            .enumerate()
+            .filter(|(_, h)| h.amplitude != 0.0)
+            .map(|(i, h)| (h.order, format!("{field}.harmonics[{i}].order")))
+            .max_by_key(|(o, _)| *o)
+            .unwrap_or((0, field.to_string())),
+        s => (
+            s.harmonics(0).iter().map(|h| h.order).max().unwrap_or(0),
+            field.to_string(),
+        ),
+    }
+}
+
 /// Per-mesh overrides of the `[drive]` mesh data (`[drive.mesh_a]`, `[drive.mesh_b]`).
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -258,35 +358,29 @@ pub fn mesh_vectors(r_p: f64, r_g: f64) -> [V3; 2] {
 impl DriveData {
     /// Validate and build the model. Every error names the `drive.` key.
     pub fn build(&self) -> Result<DriveModel, ModelError> {
-        if self.pinion_teeth == 0 {
-            return Err(ModelError::range(
-                "drive.pinion_teeth",
-                0.0,
-                "an integer ≥ 1",
-            ));
-        }
-        if self.gear_teeth == 0 {
-            return Err(ModelError::range("drive.gear_teeth", 0.0, "an integer ≥ 1"));
-        }
-        check::positive("drive.module_mm", self.module_mm)?;
-        check::in_open(
+        // Every key is checked against its own range before anything is derived from it.
+        check_teeth("drive.pinion_teeth", self.pinion_teeth)?;
+        check_teeth("drive.gear_teeth", self.gear_teeth)?;
+        in_range("drive.module_mm", self.module_mm, MODULE_MM_RANGE, " mm")?;
+        in_range(
             "drive.pressure_angle_deg",
             self.pressure_angle_deg,
-            0.0,
-            90.0,
+            PRESSURE_ANGLE_DEG_RANGE,
+            "° (involute gears are cut at 14.5–30°)",
         )?;
+        let inertia = |f: &str, v: f64| in_range(f, v, INERTIA_RANGE, " kg m²");
         let (ia, ib) = match (
             self.pinion_inertia,
             self.pinion_a_inertia,
             self.pinion_b_inertia,
         ) {
             (Some(i), None, None) => {
-                check::positive("drive.pinion_inertia", i)?;
+                inertia("drive.pinion_inertia", i)?;
                 (i, i)
             }
             (None, Some(a), Some(b)) => (
-                check::positive("drive.pinion_a_inertia", a)?,
-                check::positive("drive.pinion_b_inertia", b)?,
+                inertia("drive.pinion_a_inertia", a)?,
+                inertia("drive.pinion_b_inertia", b)?,
             ),
             (Some(_), _, _) => {
                 return Err(ModelError::Conflict {
@@ -302,14 +396,33 @@ impl DriveData {
                 });
             }
         };
-        let ig = check::positive("drive.gear_inertia", self.gear_inertia)?;
-        let kw = check::positive("drive.worm_stiffness", self.worm_stiffness)?;
-        let zw = check::non_negative("drive.worm_damping_ratio", self.worm_damping_ratio)?;
+        let ig = inertia("drive.gear_inertia", self.gear_inertia)?;
+        let kw = in_range(
+            "drive.worm_stiffness",
+            self.worm_stiffness,
+            WORM_STIFFNESS_RANGE,
+            " N m/rad",
+        )?;
+        let zw = check_damping_ratio("drive.worm_damping_ratio", self.worm_damping_ratio)?;
         check::positive("drive.preload_torque", self.preload_torque)?;
-        check::finite("drive.load_torque", self.load_torque)?;
+        at_most(
+            "drive.preload_torque",
+            self.preload_torque,
+            MAX_TORQUE,
+            "N m",
+        )?;
+        in_range(
+            "drive.load_torque",
+            self.load_torque,
+            (-MAX_TORQUE, MAX_TORQUE),
+            " N m",
+        )?;
         if let Some(n) = self.pinion_speed_rpm {
             check::positive("drive.pinion_speed_rpm", n)?;
+            at_most("drive.pinion_speed_rpm", n, MAX_RPM, "rpm")?;
         }
+        // Clearances and errors of more than a module are not a gear mesh (module in m).
+        let clearance_max = MAX_CLEARANCE_MODULES * self.module_mm * 1e-3;
         let gamma = match (self.mesh_phase, self.pinion_angle_deg) {
             (Some(_), Some(_)) => {
                 return Err(ModelError::Conflict {
@@ -345,28 +458,41 @@ impl DriveData {
                     }
                 };
             let (km, f) = pick(ov.mesh_stiffness, self.mesh_stiffness, "mesh_stiffness")?;
-            check::positive(&f, km)?;
+            in_range(&f, km, MESH_STIFFNESS_RANGE, " N/m")?;
             let (zm, f) = pick(
                 ov.mesh_damping_ratio,
                 self.mesh_damping_ratio,
                 "mesh_damping_ratio",
             )?;
-            check::non_negative(&f, zm)?;
-            let (shape, f) = match (&ov.stiffness, &self.stiffness) {
+            check_damping_ratio(&f, zm)?;
+            let (shape, shape_key) = match (&ov.stiffness, &self.stiffness) {
                 (Some(s), _) => (s.clone(), format!("drive.{name}.stiffness")),
                 (None, Some(s)) => (s.clone(), "drive.stiffness".into()),
                 (None, None) => (MeshStiffness::constant(), "drive.stiffness".into()),
             };
-            shape.validate(&f)?;
-            let (ste, f) = match &ov.ste {
+            shape.validate(&shape_key)?;
+            let (ste, ste_key) = match &ov.ste {
                 Some(s) => (s.clone(), format!("drive.{name}.ste")),
                 None => (self.ste.clone(), "drive.ste".into()),
             };
             for (i, h) in ste.iter().enumerate() {
-                h.validate(&format!("{f}[{i}]"))?;
+                let f = format!("{ste_key}[{i}]");
+                h.validate(&f)?;
+                in_range(
+                    &format!("{f}.amplitude"),
+                    h.amplitude,
+                    (0.0, clearance_max),
+                    " m (at most one module)",
+                )?;
             }
+            check_hb_work(&shape, &shape_key, &ste, &ste_key)?;
             let (b, f) = pick(ov.backlash, self.backlash.or(Some(0.0)), "backlash")?;
-            check::non_negative(&f, b)?;
+            in_range(
+                &f,
+                b,
+                (0.0, clearance_max),
+                " m (total 2b, at most one module)",
+            )?;
             let me = inertia * ig / (inertia * r_g * r_g + ig * r_p * r_p);
             meshes[c] = Some(Mesh {
                 stiffness_mean: km,
@@ -393,6 +519,56 @@ impl DriveData {
             pinion_speed_rpm: self.pinion_speed_rpm,
         })
     }
+}
+
+/// A damping ratio in [0, [`crate::MAX_ZETA`]] (the single mesh's range).
+fn check_damping_ratio(field: &str, z: f64) -> Result<f64, ModelError> {
+    in_range(
+        field,
+        z,
+        (0.0, crate::MAX_ZETA),
+        " (ten times critical damping at most)",
+    )
+}
+
+/// Refuse a mesh whose harmonic-balance solve would exceed [`MAX_HB_BLOCK_WORK`]: with J the
+/// highest stiffness order and N the highest STE order, the banded solve costs
+/// (8 (J + N) + 1) J² block operations per speed. The error names the key that sets J (or
+/// the STE key when the STE order tips it over).
+fn check_hb_work(
+    shape: &MeshStiffness,
+    shape_key: &str,
+    ste: &[Harmonic],
+    ste_key: &str,
+) -> Result<(), ModelError> {
+    let (j, j_key) = stiffness_order(shape, shape_key);
+    let (n, n_key) = ste
+        .iter()
+        .enumerate()
+        .map(|(i, h)| (h.order, format!("{ste_key}[{i}].order")))
+        .max_by_key(|(o, _)| *o)
+        .unwrap_or((0, ste_key.to_string()));
+    let (jf, nf) = (f64::from(j), f64::from(n));
+    // W = (8 (J + N) + 1) J²
+    let work = (8.0 * (jf + nf) + 1.0) * jf * jf;
+    if work <= MAX_HB_BLOCK_WORK {
+        return Ok(());
+    }
+    let without_ste = (8.0 * jf + 1.0) * jf * jf;
+    let (key, value) = if without_ste <= MAX_HB_BLOCK_WORK {
+        (n_key, nf)
+    } else {
+        (j_key, jf)
+    };
+    Err(ModelError::range(
+        key,
+        value,
+        format!(
+            "such that the drive's harmonic-balance solve stays within its work bound: (8 (J + N) + 1) J² ≤ {} block operations per speed, J the highest stiffness order, N the highest STE order (here J = {j}, N = {n}: {}); with first-order STE J ≤ 80",
+            crate::fmt_value(MAX_HB_BLOCK_WORK),
+            crate::fmt_value(work)
+        ),
+    ))
 }
 
 /// Check a mesh phase γ ∈ [0, 1); `field` names the key or flag.
@@ -475,6 +651,72 @@ impl DriveModel {
             omega_n,
             pinion_teeth: self.pinion_teeth,
         }
+    }
+
+    /// Fastest free-vibration rate of the drive (rad/s) with every present mesh closed:
+    /// the largest undamped natural frequency with each mesh at the upper bound of its
+    /// stiffness plus the largest damping rate,
+    /// ω_fast = sqrt(λ_max(M^{−1/2} K_max M^{−1/2})) + λ_max(M^{−1/2} C M^{−1/2}).
+    pub fn fastest_rate(&self) -> f64 {
+        let present = [self.meshes[0].is_some(), self.meshes[1].is_some()];
+        let mut k = [[0.0; 3]; 3];
+        k[0][0] = self.worm_stiffness;
+        k[1][1] = self.worm_stiffness;
+        for (c, m) in self.meshes.iter().enumerate() {
+            if let Some(m) = m {
+                add(
+                    &mut k,
+                    &self.gg(c, m.stiffness_mean * m.shape.bounds().1.max(0.0)),
+                );
+            }
+        }
+        let c = self.damping(present);
+        let sq = self.inertia.map(f64::sqrt);
+        let (mut kh, mut ch) = ([[0.0; 3]; 3], [[0.0; 3]; 3]);
+        for i in 0..3 {
+            for j in 0..3 {
+                kh[i][j] = k[i][j] / (sq[i] * sq[j]);
+                ch[i][j] = c[i][j] / (sq[i] * sq[j]);
+            }
+        }
+        let top = |m: &M3| jacobi3(m).0.iter().copied().fold(0.0, f64::max);
+        top(&kh).sqrt() + top(&ch)
+    }
+
+    /// Lowest pinion speed (rpm) the drive's solvers accept: one mesh period holds at most
+    /// [`MAX_FAST_CYCLES_PER_MESH_PERIOD`] periods of the fastest free vibration,
+    /// ω_e = Z_p 2π rpm / 60 ≥ ω_fast / MAX, i.e. rpm ≥ 60 ω_fast / (2π Z_p MAX).
+    pub fn lowest_rpm(&self) -> f64 {
+        60.0 * self.fastest_rate()
+            / (2.0 * PI * self.pinion_teeth as f64 * MAX_FAST_CYCLES_PER_MESH_PERIOD)
+    }
+
+    /// Refuse a pinion speed `rpm` that is not finite, ≤ 0, above [`MAX_RPM`] or below
+    /// [`DriveModel::lowest_rpm`] (the work bound of every drive solve). `field` names the
+    /// key or flag that gave it and `given` its value as written (rpm, or Ω for `--omega`).
+    pub fn check_speed(&self, field: &str, given: f64, rpm: f64) -> Result<f64, ModelError> {
+        let lowest = self.lowest_rpm();
+        if rpm.is_finite() && rpm >= lowest && rpm <= MAX_RPM {
+            return Ok(rpm);
+        }
+        let fast_hz = self.fastest_rate() / (2.0 * PI);
+        let mut allowed = format!(
+            "a pinion speed of at least {} rpm, the lowest speed strutt analyses for this drive (one mesh period may hold at most {} periods of its fastest free vibration, {} Hz",
+            crate::view::sig4(lowest),
+            MAX_FAST_CYCLES_PER_MESH_PERIOD,
+            crate::view::sig4(fast_hz)
+        );
+        if rpm.is_finite() && rpm > 0.0 && rpm < lowest {
+            // cycles = f_fast / f_e, f_e = Z_p rpm / 60
+            let cycles = fast_hz * 60.0 / (self.pinion_teeth as f64 * rpm);
+            allowed += &format!(
+                "; at {} rpm it would hold {}",
+                crate::fmt_value(rpm),
+                crate::view::sig4(cycles)
+            );
+        }
+        allowed += &format!("), and at most {} rpm", crate::fmt_value(MAX_RPM));
+        Err(ModelError::range(field, given, allowed))
     }
 
     /// Mass matrix M = diag(I_A, I_B, I_G).
@@ -646,11 +888,18 @@ impl DriveModel {
             }
             Some((q, u, f))
         };
+        // Deflection scale of mesh c: the static deflection of the pre-load plus the load
+        // share, (F_pre + |T_L| / R_G) / k_m; deflections within STATICS_CONTACT_TOL of it
+        // are zero up to rounding (exactly at the release load T_L = 2 R_G F_pre).
+        let u_tol = |m: &Mesh| {
+            STATICS_CONTACT_TOL * (fpre.abs() + self.load_torque.abs() / self.r_g)
+                / m.stiffness_mean
+        };
         let consistent = |st: [ContactState; 2], u: &[f64; 2]| {
             (0..2).all(|c| match &self.meshes[c] {
                 None => st[c] == ContactState::Open,
                 Some(m) => match st[c] {
-                    ContactState::Contact => u[c] >= 0.0,
+                    ContactState::Contact => u[c] >= -u_tol(m),
                     ContactState::Open => u[c] < 0.0 && u[c] > -m.backlash,
                     ContactState::BackFlank => u[c] <= -m.backlash,
                 },
@@ -681,6 +930,26 @@ impl DriveModel {
                     });
                 }
             }
+        }
+        if solve_with([ContactState::Contact; 2], self.load_torque).is_none() {
+            // Not even the closed drive has a static solution: its stiffness matrix is
+            // singular in double precision (the worm springs are all that holds the chains
+            // against rotating as a rigid body, and they are too soft for the meshes).
+            let kr2 = self
+                .meshes
+                .iter()
+                .flatten()
+                .map(|m| m.stiffness_mean * self.r_p * self.r_p)
+                .fold(0.0, f64::max);
+            return Err(ModelError::range(
+                "drive.worm_stiffness",
+                kw,
+                format!(
+                    "such that the statics' stiffness matrix is not singular: at least {} of the mesh stiffness × r_p² = {} N m/rad",
+                    crate::fmt_value(STATICS_SINGULAR_DET),
+                    crate::view::sig4(kr2)
+                ),
+            ));
         }
         Err(ModelError::range(
             "drive.load_torque",
@@ -962,10 +1231,7 @@ pub struct DriveCase {
 impl DriveCase {
     /// Read a case file; `Ok(None)` when it has no `[drive]` table.
     pub fn load(path: &Path) -> Result<Option<DriveCase>, ModelError> {
-        let text = std::fs::read_to_string(path).map_err(|e| ModelError::Io {
-            path: path.display().to_string(),
-            message: e.to_string(),
-        })?;
+        let text = read_capped(path)?;
         let is_json = path
             .extension()
             .is_some_and(|e| e.eq_ignore_ascii_case("json"));
@@ -976,14 +1242,15 @@ impl DriveCase {
         }
         .map_err(|message| ModelError::Parse {
             path: path.display().to_string(),
-            message,
+            message: crate::case::excerpt(&message),
         })?;
         if file.drive.is_none() {
             return Ok(None);
         }
+        // The default name is the file stem made one safe path component.
         let stem = path
             .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
+            .map(|s| crate::case::safe_name(&s.to_string_lossy()))
             .unwrap_or_else(|| "case".into());
         DriveCase::from_file(file, &stem).map(Some)
     }
@@ -1001,10 +1268,18 @@ impl DriveCase {
                 second: "[gear] / [model]".into(),
             });
         }
+        // The name becomes a directory under the output root: one safe path component,
+        // as for every case form.
+        if let Some(name) = &file.name {
+            crate::case::check_name(name)?;
+        }
         let model = data.build()?;
         let statics = model.statics()?;
         if let Some(m) = &file.margin {
             m.validate()?;
+        }
+        for (key, rpm) in case_speeds(&file) {
+            model.check_speed(&key, rpm, rpm)?;
         }
         Ok(DriveCase {
             name: file
@@ -1036,6 +1311,62 @@ impl DriveCase {
     }
 }
 
+/// Read a case file of at most [`crate::case::MAX_CASE_BYTES`] as UTF-8: the single-mesh
+/// loader's cap (a device such as /dev/zero is refused before it is parsed).
+fn read_capped(path: &Path) -> Result<String, ModelError> {
+    use std::io::Read;
+    let cap = crate::case::MAX_CASE_BYTES;
+    let io = |message: String| ModelError::Io {
+        path: path.display().to_string(),
+        message,
+    };
+    let f = std::fs::File::open(path).map_err(|e| io(e.to_string()))?;
+    let mut bytes = Vec::new();
+    f.take(cap + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| io(e.to_string()))?;
+    if bytes.len() as u64 > cap {
+        return Err(io(format!(
+            "larger than the case-file cap of {cap} bytes (1 MiB)"
+        )));
+    }
+    String::from_utf8(bytes).map_err(|e| io(format!("not UTF-8 text ({e})")))
+}
+
+/// Every pinion speed (rpm) a drive case file states, with its key: the operating speed and
+/// the ends of its speed ranges (each is checked against the drive's work bound at load).
+fn case_speeds(file: &CaseFile) -> Vec<(String, f64)> {
+    let mut v = Vec::new();
+    if let Some(r) = file.drive.as_ref().and_then(|d| d.pinion_speed_rpm) {
+        v.push(("drive.pinion_speed_rpm".to_string(), r));
+    }
+    if let Some([a, b]) = file.margin.as_ref().and_then(|m| m.rpm_range) {
+        v.push(("margin.rpm_range[0]".into(), a));
+        v.push(("margin.rpm_range[1]".into(), b));
+    }
+    if let Some(r) = file.reverse.as_ref().and_then(|r| r.speed_rpm) {
+        v.push(("reverse.speed_rpm".into(), r));
+    }
+    if let Some(f) = &file.frc {
+        if let Some(r) = f.rpm_min {
+            v.push(("frc.rpm_min".into(), r));
+        }
+        if let Some(r) = f.rpm_max {
+            v.push(("frc.rpm_max".into(), r));
+        }
+    }
+    for (key, axis) in [
+        ("map.rpm", file.map.as_ref().and_then(|m| m.rpm)),
+        ("sweep.rpm", file.sweep.as_ref().and_then(|s| s.rpm)),
+    ] {
+        if let Some(a) = axis {
+            v.push((format!("{key}.min"), a.min));
+            v.push((format!("{key}.max"), a.max));
+        }
+    }
+    v
+}
+
 fn add(a: &mut M3, b: &M3) {
     for i in 0..3 {
         for j in 0..3 {
@@ -1050,25 +1381,42 @@ pub fn dot(a: &V3, b: &V3) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
-/// Solve the 3×3 system by Cramer's rule; `None` if singular.
+/// Solve the symmetric 3×3 system by Cramer's rule on its equilibrated form
+/// (D A D) y = D b, x = D y with D = diag(1/sqrt|a_ii|), so that the singularity test
+/// det(D A D) ≤ [`STATICS_SINGULAR_DET`] does not depend on the units or on the spread of
+/// the entries (a module of 1 m or a worm spring 1e6 times softer than the mesh); `None`
+/// if singular.
 fn solve3(a: &M3, b: &V3) -> Option<V3> {
     let det = |m: &M3| {
         m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
             - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
             + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
     };
-    let d = det(a);
-    let scale = a.iter().flatten().map(|v| v.abs()).fold(0.0, f64::max);
-    if d.abs() <= 1e-12 * scale * scale * scale {
+    let mut dg = [0.0; 3];
+    for i in 0..3 {
+        let d = a[i][i].abs();
+        if !(d.is_finite() && d > 0.0) {
+            return None;
+        }
+        dg[i] = 1.0 / d.sqrt();
+    }
+    let mut e = [[0.0; 3]; 3];
+    for i in 0..3 {
+        for j in 0..3 {
+            e[i][j] = dg[i] * a[i][j] * dg[j];
+        }
+    }
+    let d = det(&e);
+    if d.is_nan() || d.abs() <= STATICS_SINGULAR_DET {
         return None;
     }
     let mut x = [0.0; 3];
     for (k, xk) in x.iter_mut().enumerate() {
-        let mut m = *a;
+        let mut m = e;
         for i in 0..3 {
-            m[i][k] = b[i];
+            m[i][k] = dg[i] * b[i];
         }
-        *xk = det(&m) / d;
+        *xk = dg[k] * det(&m) / d;
     }
     Some(x)
 }
@@ -1196,6 +1544,165 @@ mod tests {
         assert_eq!(s.state, [ContactState::Contact, ContactState::Open]);
         assert_eq!(s.force[1], 0.0);
         assert!(s.describe().contains("OPEN"));
+    }
+
+    #[test]
+    fn exactly_the_release_load_is_held() {
+        // T_L = 2 R_G F_pre = 16 T_pre here (R_G = 8 r_p): mesh B carries F_B = 0 up to
+        // rounding and stays in contact (it was refused as "both meshes open"); mesh A
+        // carries F_A = F_pre + T_L/(2 R_G) = 2 F_pre. Exact linear algebra: 1e-9 relative
+        // (F_B against F_pre).
+        // The documented release load as a user writes it, T_L = 16 T_pre (1600 N m for the
+        // shipped case's 100 N m), and the computed 2 R_G F_pre, for several pre-loads.
+        let mut tried = 0;
+        for tp in [25.0, 50.0, 75.0, 100.0, 125.0, 300.0, 1234.5] {
+            let mut data = article();
+            data.preload_torque = tp;
+            data.backlash = Some(5e-5);
+            let r = data.build().unwrap();
+            for tl in [16.0 * tp, 2.0 * r.r_g * tp / r.r_p] {
+                tried += 1;
+                data.load_torque = tl;
+                let d = data.build().unwrap();
+                let s = d.statics().unwrap();
+                let fpre = tp / d.r_p;
+                assert!(s.both_in_contact(), "{tp} {tl}: {:?}", s.state);
+                assert!(s.force[1].abs() < 1e-9 * fpre, "{}", s.force[1]);
+                assert!((s.force[0] / (2.0 * fpre) - 1.0).abs() < 1e-9);
+            }
+        }
+        assert_eq!(tried, 14);
+    }
+
+    #[test]
+    fn each_key_has_its_own_range() {
+        // Extreme values are refused by the key the user wrote, before the statics (they
+        // were all reported as `drive.load_torque` … both meshes open).
+        type Edit = fn(&mut DriveData);
+        let cases: [(Edit, &str); 14] = [
+            (|d| d.pinion_teeth = 100_000_000, "drive.pinion_teeth"),
+            (|d| d.gear_teeth = 0, "drive.gear_teeth"),
+            (|d| d.module_mm = 1e6, "drive.module_mm"),
+            (
+                |d| d.pressure_angle_deg = 89.9999999,
+                "drive.pressure_angle_deg",
+            ),
+            (|d| d.mesh_stiffness = Some(1e30), "drive.mesh_stiffness"),
+            (|d| d.worm_stiffness = 1e-30, "drive.worm_stiffness"),
+            (|d| d.gear_inertia = 1e-300, "drive.gear_inertia"),
+            (|d| d.pinion_inertia = Some(1e300), "drive.pinion_inertia"),
+            (
+                |d| d.mesh_damping_ratio = Some(11.0),
+                "drive.mesh_damping_ratio",
+            ),
+            (|d| d.worm_damping_ratio = 1e9, "drive.worm_damping_ratio"),
+            (|d| d.backlash = Some(1e300), "drive.backlash"),
+            (|d| d.load_torque = 1e300, "drive.load_torque"),
+            (
+                |d| d.pinion_speed_rpm = Some(1e12),
+                "drive.pinion_speed_rpm",
+            ),
+            (
+                |d| {
+                    d.ste = vec![Harmonic {
+                        order: 1,
+                        amplitude: 1.0,
+                        phase: 0.0,
+                    }]
+                },
+                "drive.ste[0].amplitude",
+            ),
+        ];
+        for (edit, key) in cases {
+            let mut d = article();
+            edit(&mut d);
+            let e = d.build().unwrap_err().to_string();
+            assert!(e.contains(&format!("`{key}`")), "{key}: {e}");
+        }
+        // The damping ratio 10 is inside the single mesh's range [0, 10] and accepted.
+        let mut d = article();
+        d.mesh_damping_ratio = Some(10.0);
+        assert!(d.build().unwrap().statics().is_ok());
+    }
+
+    #[test]
+    fn harmonic_balance_work_is_bounded_by_the_stiffness_order() {
+        // (8 (J + N) + 1) J² ≤ 4.2e6: J = 80 passes with first-order STE, 81 and 1000 are
+        // refused naming the harmonic's order key; a rectangular shape has no HB (J = 0).
+        let fourier = |order: u32| MeshStiffness::Fourier {
+            harmonics: vec![
+                Harmonic {
+                    order: 1,
+                    amplitude: 0.05,
+                    phase: 0.0,
+                },
+                Harmonic {
+                    order,
+                    amplitude: 0.01,
+                    phase: 0.0,
+                },
+            ],
+        };
+        let ste = vec![Harmonic {
+            order: 1,
+            amplitude: 5e-6,
+            phase: 0.0,
+        }];
+        let mut d = article();
+        d.ste = ste.clone();
+        d.stiffness = Some(fourier(80));
+        assert!(d.build().is_ok());
+        for order in [81, 1000] {
+            d.stiffness = Some(fourier(order));
+            let e = d.build().unwrap_err().to_string();
+            assert!(e.contains("`drive.stiffness.harmonics[1].order`"), "{e}");
+        }
+        // A high STE order on a J = 64 shape tips it over: the STE key is named.
+        d.stiffness = Some(fourier(64));
+        d.ste = vec![Harmonic {
+            order: 200,
+            amplitude: 1e-6,
+            phase: 0.0,
+        }];
+        let e = d.build().unwrap_err().to_string();
+        assert!(e.contains("`drive.ste[0].order`"), "{e}");
+        d.ste = ste;
+        d.stiffness = Some(MeshStiffness::Rectangular {
+            contact_ratio: 1.6,
+            stiffness_ratio: 0.7,
+            phase: 0.0,
+        });
+        assert!(d.build().is_ok());
+    }
+
+    #[test]
+    fn the_speed_floor_is_the_single_mesh_bound_on_the_fastest_mode() {
+        // Undamped, constant stiffness: the fastest rate is the highest natural frequency
+        // (≈ 872 Hz, design notes), and the floor is where a mesh period holds 1000 of its
+        // periods, rpm = 60 f / (Z_p · 1000) (closed form). Tolerance: rounding (1e-12).
+        let mut data = article();
+        data.stiffness = None;
+        data.mesh_damping_ratio = Some(0.0);
+        data.worm_damping_ratio = 0.0;
+        let d = data.build().unwrap();
+        let f = d.modes([true, true])[2].frequency_hz;
+        assert!((d.fastest_rate() / (2.0 * PI * f) - 1.0).abs() < 1e-12);
+        let lowest = d.lowest_rpm();
+        assert!(
+            (lowest / (60.0 * f / 24_000.0) - 1.0).abs() < 1e-12,
+            "{lowest}"
+        );
+        assert!(
+            d.check_speed("--rpm", lowest * 1.001, lowest * 1.001)
+                .is_ok()
+        );
+        let e = d.check_speed("--rpm", 1e-9, 1e-9).unwrap_err().to_string();
+        assert!(e.contains("`--rpm` = 1e-9") && e.contains("rpm"), "{e}");
+        assert!(d.check_speed("--rpm", f64::NAN, f64::NAN).is_err());
+        assert!(d.check_speed("--rpm", 2e6, 2e6).is_err());
+        // Damping and the stiffness variation only raise it.
+        let damped = article().build().unwrap();
+        assert!(damped.lowest_rpm() > lowest);
     }
 
     #[test]
