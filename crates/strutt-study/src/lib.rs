@@ -6,11 +6,15 @@
 //! - [`case`]: the one loader of every case form (`[train]`, `[drive]`, the single mesh's
 //!   `[gear]`) into a [`strutt_model::train::GearTrain`];
 //! - [`modes`]: statics, release loads, modes with modal damping, resonances ranked by their
-//!   excitation.
+//!   excitation;
+//! - [`response`]: the periodic forced response with its validity check;
+//! - [`speed`]: operating speeds and the work bound every solve checks first.
 
 pub mod case;
 pub mod error;
 pub mod modes;
+pub mod response;
+pub mod speed;
 
 pub use case::{CaseForm, TrainCase};
 pub use error::StudyError;

@@ -245,3 +245,40 @@ pub fn resonances_text(forced: &[Resonance], parametric: &[Resonance], top: usiz
     }
     s
 }
+
+/// Whether the case file at `path` has a `[train]` table (a file that does not parse is not
+/// one: the command's own loader then reports the parse error).
+pub fn is_train_case(path: Option<&std::path::Path>) -> bool {
+    let Some(path) = path else { return false };
+    let Ok(text) = strutt_model::case::read_capped(path) else {
+        return false;
+    };
+    let is_json = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("json"));
+    let file = if is_json {
+        strutt_model::case::CaseFile::from_json(&text)
+    } else {
+        strutt_model::case::CaseFile::from_toml(&text)
+    };
+    file.is_ok_and(|f| f.train.is_some())
+}
+
+/// Refuse the flags of the single mesh and the dual-pinion drive on a `[train]` case.
+pub fn reject_flags(args: &crate::common::CaseArgs) -> Result<(), CliError> {
+    for (flag, given) in [
+        ("--zeta", args.zeta.is_some()),
+        ("--kappa", args.kappa.is_some()),
+        ("--omega", args.omega.is_some()),
+        ("--fbar", args.fbar.is_some()),
+        ("--eta", args.eta.is_some()),
+        ("--backlash", args.backlash.is_some()),
+    ] {
+        if given {
+            return Err(CliError::Input(format!(
+                "`{flag}` applies to a single-mesh case; this is a [train] case (give speeds with --rpm, edit the [[train.mesh]] tables for the rest)"
+            )));
+        }
+    }
+    Ok(())
+}
