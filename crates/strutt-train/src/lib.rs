@@ -5,3 +5,4 @@
 pub mod modal;
 pub mod forced;
 pub mod preload;
+pub mod floquet;
