@@ -24,7 +24,7 @@
 //! ```
 //!
 //! The segment flows compose to y(T) = Φ y(0) + w and the periodic orbit is
-//! y(0) = (I − Φ)⁻¹ w. Each segment is cut into subintervals of ‖A‖ δ ≤ 1/2 (and ν δ ≤ 1/2
+//! y(0) = (I − Φ)⁻¹ w. Each segment is cut into subintervals of ‖A‖ δ ≤ 1 (and ν δ ≤ 1
 //! for every forcing frequency ν): the homogeneous part on a subinterval is the Taylor
 //! series Σ_j σ^j A^j h_i / j!, summed to rounding, so the solution and its derivatives are
 //! known in closed form everywhere (no truncation error; only rounding).
@@ -46,7 +46,7 @@
 //! count), and on every subinterval the zeros of the derivative are located by safeguarded
 //! Newton on the closed form; where f'' changes sign inside a subinterval and f' does not, f'
 //! is checked at the zero of f'' so that a pair of close zeros (a shallow ringing bump) is
-//! bracketed too. Subintervals are ≤ 1/2 rad of the highest natural frequency and of the
+//! bracketed too. Subintervals are ≤ 1 rad of the highest natural frequency and of the
 //! highest forcing frequency, so the free ringing after a stiffness jump is bracketed.
 
 // Matrix code: index loops mirror the formulas.
@@ -66,10 +66,10 @@ use strutt_model::train::statics::{ContactState, free_rotation};
 pub const ARCSEC_PER_RAD: f64 = 180.0 / PI * 3600.0;
 /// Subinterval length as ‖A‖ δ (and ν δ for the fastest forcing frequency ν): the Taylor
 /// series of the homogeneous flow converges to rounding within [`POLY_TERMS`] terms.
-pub const NODE_STEP: f64 = 0.5;
-/// Terms kept in the Taylor polynomial of the homogeneous part on one subinterval:
-/// 0.5¹⁸/18! ≈ 6e-22 relative remainder.
-pub const POLY_TERMS: usize = 18;
+pub const NODE_STEP: f64 = 1.0;
+/// Terms kept in the Taylor polynomial of the homogeneous part on one subinterval
+/// (‖Aσ‖ ≤ 1): 1/24! ≈ 1.6e-24 relative remainder.
+pub const POLY_TERMS: usize = 24;
 /// Derivatives carried (value and three derivatives).
 const DERIVS: usize = 4;
 /// Krylov powers A^j h stored per node (Taylor terms plus the derivatives).
@@ -395,7 +395,9 @@ struct Segment {
     k: Vec<f64>,
     /// Per case: the particular solution.
     part: Vec<Particular>,
-    /// Per case: Krylov vectors A^j h_i, laid out [node][power][ns].
+    /// State matrix A (ns × ns).
+    a: Vec<f64>,
+    /// Per case: the homogeneous state h_i at every node, laid out [node][ns].
     kry: Vec<Vec<f64>>,
 }
 
@@ -742,6 +744,7 @@ impl PeriodicOrbit {
                 n_sub,
                 k,
                 part,
+                a: a.clone(),
                 kry: vec![],
             });
             flows.push((a, e));
@@ -768,14 +771,10 @@ impl PeriodicOrbit {
             for (s, (a, e)) in segs.iter_mut().zip(&flows) {
                 s.part[c].at(s.tau0, &nus, &mut yp);
                 let mut h: Vec<f64> = (0..ns).map(|i| y[i] - yp[i]).collect();
-                let mut kry = vec![0.0; (s.n_sub + 1) * POWERS * ns];
+                let _ = a;
+                let mut kry = vec![0.0; (s.n_sub + 1) * ns];
                 for node in 0..=s.n_sub {
-                    let base = node * POWERS * ns;
-                    kry[base..base + ns].copy_from_slice(&h);
-                    for j in 1..POWERS {
-                        let (lo, hi) = kry.split_at_mut(base + j * ns);
-                        mat_vec(a, &lo[base + (j - 1) * ns..], &mut hi[..ns]);
-                    }
+                    kry[node * ns..(node + 1) * ns].copy_from_slice(&h);
                     if node < s.n_sub {
                         mat_vec(e, &h, &mut tmp);
                         h.copy_from_slice(&tmp);
@@ -1067,17 +1066,26 @@ impl PeriodicOrbit {
                             harm[h] += acc * wc;
                         }
                     }
-                    let mut poly = vec![[0.0; POWERS]; s.n_sub + 1];
+                    // Left Krylov vectors ℓ_j = (Aᵀ)^j ℓ: ℓ·e^{Aσ} h = Σ_j σ^j/j! ℓ_j·h.
+                    let mut lk = vec![0.0; POWERS * ns];
+                    lk[..ns].copy_from_slice(&l);
+                    for j in 1..POWERS {
+                        for i in 0..ns {
+                            let mut acc = 0.0;
+                            for k in 0..ns {
+                                acc += s.a[k * ns + i] * lk[(j - 1) * ns + k];
+                            }
+                            lk[j * ns + i] = acc;
+                        }
+                    }
+                    // The combined homogeneous states at the nodes.
+                    let mut h = vec![0.0; (s.n_sub + 1) * ns];
                     for (c, wc) in w.iter().enumerate() {
                         if *wc == 0.0 {
                             continue;
                         }
-                        let kry = &s.kry[c];
-                        for node in 0..=s.n_sub {
-                            for j in 0..POWERS {
-                                let o = (node * POWERS + j) * ns;
-                                poly[node][j] += wc * dot(&l, &kry[o..o + ns]);
-                            }
+                        for (x, y) in h.iter_mut().zip(&s.kry[c]) {
+                            *x += wc * y;
                         }
                     }
                     pieces.push(SigPiece {
@@ -1091,7 +1099,9 @@ impl PeriodicOrbit {
                                 .zip(&pw.nus)
                                 .map(|(c, nu)| (*nu, c))
                                 .collect(),
-                            poly,
+                            lk,
+                            h,
+                            ns,
                         },
                     });
                 }
@@ -1229,7 +1239,11 @@ enum SigKind {
     Poly {
         konst: f64,
         harm: Vec<(f64, C64)>,
-        poly: Vec<[f64; POWERS]>,
+        /// ℓ_j = (Aᵀ)^j ℓ, [j][ns].
+        lk: Vec<f64>,
+        /// Homogeneous state at the nodes, [node][ns].
+        h: Vec<f64>,
+        ns: usize,
     },
     /// u(τ) = Re c₀ + 2 Re Σ_{k≥1} c_k e^{ikν₀τ}; with `force` = (k_j, c_m ω_s, d):
     /// F = k(τ) (u + d) + c_m ω_s u_τ.
@@ -1281,16 +1295,34 @@ impl Signal {
         let pc = &self.pieces[p];
         let tau = pc.tau0 + node as f64 * pc.delta + sigma;
         match &pc.kind {
-            SigKind::Poly { konst, harm, poly } => {
-                let a = &poly[node];
+            SigKind::Poly {
+                konst,
+                harm,
+                lk,
+                h,
+                ns,
+            } => {
+                let ns = *ns;
+                let hn = &h[node * ns..(node + 1) * ns];
+                let coef = |j: usize| dot(&lk[j * ns..(j + 1) * ns], hn);
                 let mut out = [0.0; DERIVS];
-                for d in 0..DERIVS {
-                    // Σ_j a_{j+d} σ^j / j!  (Horner)
-                    let mut s = 0.0;
-                    for j in (0..POLY_TERMS).rev() {
-                        s = a[j + d] + s * sigma / (j + 1) as f64;
+                if sigma == 0.0 {
+                    for d in 0..DERIVS {
+                        out[d] = coef(d);
                     }
-                    out[d] = s;
+                } else {
+                    let mut a = [0.0; POWERS];
+                    for j in 0..POWERS {
+                        a[j] = coef(j);
+                    }
+                    for d in 0..DERIVS {
+                        // Σ_j a_{j+d} σ^j / j!  (Horner)
+                        let mut s = 0.0;
+                        for j in (0..POLY_TERMS).rev() {
+                            s = a[j + d] + s * sigma / (j + 1) as f64;
+                        }
+                        out[d] = s;
+                    }
                 }
                 out[0] += konst;
                 for &(nu, c) in harm {
@@ -1338,6 +1370,17 @@ impl Signal {
         }
     }
 
+    /// A lazy evaluator on one subinterval: the Taylor coefficients of the homogeneous part
+    /// are formed once, on the first evaluation off the node.
+    pub(crate) fn local(&self, p: usize, node: usize) -> Local<'_> {
+        Local {
+            sig: self,
+            p,
+            node,
+            coef: std::cell::OnceCell::new(),
+        }
+    }
+
     /// (piece, node, σ) of time t (s), on the piece that holds t (the later one at a switch).
     fn locate(&self, t: f64) -> (usize, usize, f64) {
         let tau = t * self.omega_s;
@@ -1365,6 +1408,11 @@ impl Signal {
             .flat_map(|(p, pc)| (0..pc.n_sub).map(move |n| (p, n, pc.delta)))
     }
 
+    /// Every subinterval: (piece, node, δ).
+    pub(crate) fn subintervals_pub(&self) -> Vec<(usize, usize, f64)> {
+        self.subintervals().collect()
+    }
+
     /// Time (s) of (piece, node, σ).
     pub(crate) fn time(&self, p: usize, node: usize, sigma: f64) -> f64 {
         let pc = &self.pieces[p];
@@ -1383,9 +1431,10 @@ impl Signal {
         let mut integral = 0.0;
         let mut total = 0.0;
         for (p, node, delta) in self.subintervals() {
-            let f = |s: f64| self.eval(p, node, s);
+            let loc = self.local(p, node);
+            let f = |s: f64| loc.eval(s);
             let fa = f(0.0);
-            let fb = f(delta);
+            let fb = self.eval(p, node + 1, 0.0);
             let mut consider = |s: f64, v: f64| {
                 if v < ex.min {
                     ex.min = v;
@@ -1398,7 +1447,7 @@ impl Signal {
             };
             consider(0.0, fa[0]);
             consider(delta, fb[0]);
-            for s in critical_points(&f, 1, delta, &fa, &fb) {
+            for s in critical_points(&f, 1, delta, &fa, &fb, 0.0) {
                 consider(s, f(s)[0]);
             }
             // Gauss–Legendre 8 on the subinterval.
@@ -1413,15 +1462,75 @@ impl Signal {
     }
 }
 
+/// A signal on one subinterval (see [`Signal::local`]).
+pub(crate) struct Local<'a> {
+    sig: &'a Signal,
+    p: usize,
+    node: usize,
+    coef: std::cell::OnceCell<[f64; POWERS]>,
+}
+
+impl Local<'_> {
+    /// τ-derivatives 0..3 at σ from the node.
+    #[inline]
+    pub(crate) fn eval(&self, sigma: f64) -> [f64; DERIVS] {
+        let pc = &self.sig.pieces[self.p];
+        let SigKind::Poly {
+            konst,
+            harm,
+            lk,
+            h,
+            ns,
+        } = &pc.kind
+        else {
+            return self.sig.eval(self.p, self.node, sigma);
+        };
+        if sigma == 0.0 {
+            return self.sig.eval(self.p, self.node, 0.0);
+        }
+        let ns = *ns;
+        let a = self.coef.get_or_init(|| {
+            let hn = &h[self.node * ns..(self.node + 1) * ns];
+            let mut a = [0.0; POWERS];
+            for j in 0..POWERS {
+                a[j] = dot(&lk[j * ns..(j + 1) * ns], hn);
+            }
+            a
+        });
+        let mut out = [0.0; DERIVS];
+        for d in 0..DERIVS {
+            // Σ_j a_{j+d} σ^j / j!  (Horner)
+            let mut s = 0.0;
+            for j in (0..POLY_TERMS).rev() {
+                s = a[j + d] + s * sigma / (j + 1) as f64;
+            }
+            out[d] = s;
+        }
+        out[0] += konst;
+        let tau = pc.tau0 + self.node as f64 * pc.delta + sigma;
+        for &(nu, c) in harm {
+            let v = c * C64::from_polar(1.0, nu * tau);
+            out[0] += v.re;
+            out[1] += -nu * v.im;
+            out[2] += -nu * nu * v.re;
+            out[3] += nu * nu * nu * v.im;
+        }
+        out
+    }
+}
+
 /// Zeros in (0, δ) of derivative `d` (1: f', for extrema) of a function with derivatives
 /// given by `f`, bracketed by the sign of f^{(d)} at the ends and, where f^{(d+1)} changes
-/// sign while f^{(d)} does not, split at the zero of f^{(d+1)} (two close zeros).
+/// sign while f^{(d)} does not, split at the zero of f^{(d+1)} (two close zeros). With
+/// `rising` > 0 only zeros where f^{(d)} goes from − to + are wanted, < 0 only + to −, 0 every
+/// zero (a lone sign change of the unwanted direction is skipped without root finding).
 pub(crate) fn critical_points(
     f: &impl Fn(f64) -> [f64; DERIVS],
     d: usize,
     delta: f64,
     fa: &[f64; DERIVS],
     fb: &[f64; DERIVS],
+    rising: f64,
 ) -> Vec<f64> {
     let mut out = Vec::new();
     let g = |s: f64| {
@@ -1433,7 +1542,9 @@ pub(crate) fn critical_points(
         out.push(0.0);
     }
     if ga * gb < 0.0 {
-        out.push(find_root(&g, 0.0, delta, ga, gb));
+        if rising * ga <= 0.0 {
+            out.push(find_root(&g, 0.0, delta, ga, gb));
+        }
     } else if d + 2 < DERIVS && fa[d + 1] * fb[d + 1] < 0.0 {
         let h = |s: f64| {
             let v = f(s);

@@ -11,9 +11,9 @@ use num_complex::Complex64 as C64;
 /// Relative pivot size below which a matrix counts as singular.
 pub const SINGULAR_PIVOT: f64 = 1e-14;
 
-/// Terms of the Taylor series of e^{Aσ} for ‖Aσ‖_∞ ≤ 1/2: the remainder after 24 terms is
-/// below 0.5²⁴/24! ≈ 1e-31 of the leading term.
-pub const TAYLOR_TERMS: usize = 24;
+/// Terms of the Taylor series of e^{Aσ} for ‖Aσ‖_∞ ≤ 1: the remainder after 26 terms is
+/// below 1/27! ≈ 1e-28 of the leading term.
+pub const TAYLOR_TERMS: usize = 26;
 
 /// y = A x (A n×n row-major).
 #[inline]
@@ -53,7 +53,7 @@ pub fn norm_inf(a: &[f64], n: usize) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// e^{Aσ} by its Taylor series (valid to rounding for ‖Aσ‖_∞ ≤ 1/2; the caller keeps
+/// e^{Aσ} by its Taylor series (valid to rounding for ‖Aσ‖_∞ ≤ 1; the caller keeps
 /// σ there): Σ_k (Aσ)^k / k!, summed until the term is below 1e-18 of the sum.
 pub fn expm_short(a: &[f64], n: usize, sigma: f64) -> Vec<f64> {
     let mut sum = vec![0.0; n * n];
