@@ -91,6 +91,8 @@ enum Command {
     Reverse(cmd::reverse::Args),
     /// Mesh stiffness, transmission error and load sharing from the tooth design ([mesh] case).
     Mesh(cmd::mesh::Args),
+    /// Mesh excitation (κ harmonics, TE peak-to-peak) against one design variable ([mesh] case).
+    Study(cmd::study::Args),
 }
 
 /// The command tree with negative numbers accepted as values everywhere (`--fbar -0.5`,
@@ -154,6 +156,7 @@ fn main() -> ExitCode {
         Command::Preload(a) => cmd::preload::run(a),
         Command::Reverse(a) => cmd::reverse::run(a),
         Command::Mesh(a) => cmd::mesh::run(a),
+        Command::Study(a) => cmd::study::run(a),
     };
     // Flush stdout and collect a write failure: a closed pipe (`| head`) ends quietly with
     // exit 3, any other failure (`> /dev/full`) says so on stderr.

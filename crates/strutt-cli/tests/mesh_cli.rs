@@ -142,3 +142,49 @@ fn bad_input_names_the_key_and_writes_nothing() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn study_over_tip_relief_writes_one_row_per_point() {
+    let out = tmp("strutt-mesh", "study");
+    let o = run(&[
+        "study",
+        &case("spur_mesh.toml"),
+        "--vary",
+        "tip_relief_um=0:30:7",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains("smallest loaded TE peak-to-peak"), "{text}");
+    let csv = std::fs::read_to_string(out.join("study.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 8);
+    assert!(csv.starts_with("tip_relief_um,"));
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("study.json")).unwrap()).unwrap();
+    assert_eq!(v["points"].as_array().unwrap().len(), 7);
+    assert!(out.join("study_kappa.png").is_file() && out.join("study_te.svg").is_file());
+    let _ = std::fs::remove_dir_all(&out);
+    for (bad, key) in [
+        ("tip_relief=0:30:7", "tip_relief_um"),
+        ("helix_angle_deg=0:50:3", "mesh.helix_angle_deg"),
+        ("face_width_mm=10:5:3", "--vary"),
+    ] {
+        let o = run(&[
+            "study",
+            &case("spur_mesh.toml"),
+            "--vary",
+            bad,
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(o.status.code(), Some(2), "{bad}");
+        assert!(String::from_utf8_lossy(&o.stderr).contains(key), "{bad}");
+        assert!(!out.exists(), "{bad}: output written");
+    }
+}
