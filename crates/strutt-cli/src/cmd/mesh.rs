@@ -395,6 +395,11 @@ fn summary_text(name: &str, m: &Mesh, r: &MeshResult) -> String {
         sig4(s.max_pair_load_n),
         sig4(s.max_line_load_n_per_mm)
     );
+    let _ = writeln!(
+        t,
+        "mesh shape k/k_m ({} samples): mesh.json → result.shape, for `[model] stiffness`",
+        r.positions
+    );
     t
 }
 
