@@ -7,11 +7,16 @@
 //!   `[gear]`) into a [`strutt_model::train::GearTrain`];
 //! - [`modes`]: statics, release loads, modes with modal damping, resonances ranked by their
 //!   excitation;
+//! - [`floquet`]: multipliers, ρ ± δρ, verdict, instability type and tongue at one speed;
+//! - [`map`]: stability over input speed × a mesh phase, a mesh's variation or a spring's
+//!   stiffness, boundaries refined;
 //! - [`response`]: the periodic forced response with its validity check;
 //! - [`speed`]: operating speeds and the work bound every solve checks first.
 
 pub mod case;
 pub mod error;
+pub mod floquet;
+pub mod map;
 pub mod modes;
 pub mod response;
 pub mod speed;

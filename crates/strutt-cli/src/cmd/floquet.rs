@@ -133,6 +133,10 @@ fn map_err(e: FloquetError) -> CliError {
 
 /// Run.
 pub fn run(args: Args) -> Result<u8, CliError> {
+    if crate::cmd::train::is_train_case(args.case.case.as_deref()) {
+        let opts = opts_of(&args, None)?;
+        return crate::cmd::floquet_train::run(&args.case, args.json, opts, args.mesh_phase);
+    }
     if let Some(dc) = crate::cmd::drive::load(&args.case)? {
         let opts = opts_of(&args, dc.file.floquet.as_ref().and_then(|f| f.tolerance))?;
         return crate::cmd::floquet_drive::run(dc, &args.case, args.json, opts, args.mesh_phase);

@@ -155,6 +155,20 @@ pub struct Args {
     /// [drive] cases: do not refine the boundaries ρ = 1 along the speed axis.
     #[arg(long)]
     no_trace: bool,
+    /// [train] cases: stiffness-variation axis MIN:MAX:N (% peak-to-peak of the mean) of the
+    /// mesh named by --mesh (default the first), its shape scaled about the mean.
+    #[arg(long, value_name = "MIN:MAX:N", value_parser = Axis::parse, allow_hyphen_values = true)]
+    variation: Option<Axis>,
+    /// [train] cases: spring-stiffness axis MIN:MAX:N (N m/rad) of the spring named by
+    /// --spring (default the first).
+    #[arg(long, value_name = "MIN:MAX:N", value_parser = Axis::parse, allow_hyphen_values = true)]
+    spring_stiffness: Option<Axis>,
+    /// [train] cases: the mesh of --mesh-phase (default the second mesh) or --variation.
+    #[arg(long, value_name = "NAME")]
+    mesh: Option<String>,
+    /// [train] cases: the spring of --spring-stiffness.
+    #[arg(long, value_name = "NAME")]
+    spring: Option<String>,
 }
 
 /// A drive map: refuse what the drive map does not support, then hand over.
@@ -480,6 +494,48 @@ fn shard_error(e: ShardError) -> CliError {
 
 /// Run: the whole map (in resumable chunks), or one shard of it (`--shard K/N`).
 pub fn run(args: Args) -> Result<u8, CliError> {
+    if crate::cmd::train::is_train_case(args.case.as_deref()) {
+        for (flag, given) in [
+            ("--omega", args.omega.is_some()),
+            ("--kappa", args.kappa.is_some()),
+            ("--zeta-axis", args.zeta_axis.is_some()),
+            ("--zeta", args.zeta.is_some()),
+            ("--worm-stiffness", args.worm_stiffness.is_some()),
+            ("--shard", args.shard.is_some()),
+            ("--stack", args.stack.is_some()),
+            ("--no-trace", args.no_trace),
+        ] {
+            if given {
+                return Err(CliError::Input(format!(
+                    "`{flag}` is not available for [train] maps (axes: --rpm × one of --mesh-phase, --variation, --spring-stiffness)"
+                )));
+            }
+        }
+        return crate::cmd::map_train::run(crate::cmd::map_train::TrainMapArgs {
+            case: args.case.clone().expect("a train case has a path"),
+            rpm: args.rpm.clone(),
+            mesh_phase: args.mesh_phase.clone(),
+            variation: args.variation.clone(),
+            spring_stiffness: args.spring_stiffness.clone(),
+            mesh: args.mesh.clone(),
+            spring: args.spring.clone(),
+            tolerance: args.tolerance,
+            threads: args.threads,
+            out: args.out.clone(),
+            no_plots: args.no_plots,
+            json: args.json,
+        });
+    }
+    if args.variation.is_some()
+        || args.spring_stiffness.is_some()
+        || args.mesh.is_some()
+        || args.spring.is_some()
+    {
+        return Err(CliError::Input(
+            "`--variation`, `--spring-stiffness`, `--mesh` and `--spring` apply to [train] cases"
+                .into(),
+        ));
+    }
     if let Some(dc) = args
         .case
         .as_ref()
