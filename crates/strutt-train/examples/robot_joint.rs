@@ -1,7 +1,7 @@
 //! The robot-joint dual-pinion drive of issue 19 (17/136 teeth, module 3, rectangular mesh
 //! ε = 1.55 with 25 % peak-to-peak variation, k_m 4.4e8 / 2.6e8 N/m, pinions 0.012 / 0.009
 //! kg m², worm stages 1.5e5 N m/rad, 25 N m pre-load, 380 N m load, pinions 75° apart;
-//! bull gear 2.0 kg m² assumed) : the pre-load sweep and the (speed, placement) map, timed.
+//! bull gear 6.0 kg m², which puts the lowest mode at the issue's 205.8 Hz) : the pre-load sweep and the (speed, placement) map, timed.
 //!
 //! `cargo run --release -p strutt-train --example robot_joint -- [speeds] [phases]`
 
@@ -72,7 +72,7 @@ fn main() {
 fn robot_joint() -> GearTrain {
     let eps = 1.55;
     let r = strutt_model::physical::ratio_from_variation(eps, 0.25);
-    let ia: f64 = std::env::var("IG").map_or(2.0, |s| s.parse().unwrap());
+    let ia: f64 = std::env::var("IG").map_or(6.0, |s| s.parse().unwrap());
     let zm: f64 = std::env::var("ZM").map_or(0.04, |s| s.parse().unwrap());
     let zw: f64 = std::env::var("ZW").map_or(0.03, |s| s.parse().unwrap());
     let d = DriveData {

@@ -245,3 +245,215 @@ fn no_sample_beyond_the_located_extremes() {
         }
     }
 }
+
+/// The drive's linear system on one constant-stiffness segment for RK4: the six columns of
+/// the monodromy and the particular solution, y ∈ R⁴² (6 + 36), q'' = M⁻¹(Q − C q' − K q).
+struct SegmentSystem<'a> {
+    train: &'a GearTrain,
+    rpm: f64,
+    k: Vec<Vec<f64>>,
+    c: Vec<Vec<f64>>,
+    k_mesh: Vec<f64>,
+    preload: f64,
+}
+
+impl strutt_ode::System<42> for SegmentSystem<'_> {
+    fn period(&self) -> f64 {
+        self.train.period_s(self.rpm)
+    }
+    fn rhs(&self, t: f64, y: &[f64; 42], dy: &mut [f64; 42]) {
+        let m = self.train.mass();
+        // Q(t) = T + P p̂ + Σ g (k e + c e') with the segment's k.
+        let mut q = self.train.constant_torque(self.preload);
+        for (c, mesh) in self.train.meshes.iter().enumerate() {
+            let (e, de) = self.train.ste(c, self.rpm, t);
+            let g = mesh.vector(3);
+            for i in 0..3 {
+                q[i] += g[i] * (self.k_mesh[c] * e + mesh.damping * de);
+            }
+        }
+        for b in 0..7 {
+            let o = 6 * b;
+            for i in 0..3 {
+                dy[o + i] = y[o + 3 + i];
+                let mut s = if b == 6 { q[i] } else { 0.0 };
+                for j in 0..3 {
+                    s -= self.k[i][j] * y[o + j] + self.c[i][j] * y[o + 3 + j];
+                }
+                dy[o + 3 + i] = s / m[i];
+            }
+        }
+    }
+    fn jacobian(&self, _t: f64, _y: &[f64; 42], jac: &mut [[f64; 42]; 42]) {
+        for r in jac.iter_mut() {
+            r.fill(0.0);
+        }
+    }
+}
+
+/// Periodic state (q, q') at t = 0 by RK4 with `scale` × the base step counts on each
+/// constant-stiffness segment (steps end on every stiffness switch, so RK4 keeps its order).
+fn rk4_periodic_state(train: &GearTrain, rpm: f64, preload: f64, scale: usize) -> [f64; 6] {
+    let t_per = train.period_s(rpm);
+    // Switches of the rectangular waves: θ = ω t − 2πγ at the double-contact edges −φ ± π(ε−1).
+    let mut breaks = vec![0.0, t_per];
+    for (c, mesh) in train.meshes.iter().enumerate() {
+        let MeshStiffness::Rectangular {
+            contact_ratio,
+            phase,
+            ..
+        } = mesh.shape
+        else {
+            panic!("rectangular meshes only")
+        };
+        let w = train.mesh_omega(c, rpm);
+        let half = std::f64::consts::PI * (contact_ratio - 1.0);
+        for th in [-phase - half, -phase + half] {
+            breaks.push(((th + 2.0 * std::f64::consts::PI * mesh.phase) / w).rem_euclid(t_per));
+        }
+    }
+    breaks.sort_by(f64::total_cmp);
+    let mut y = [0.0; 42];
+    for i in 0..6 {
+        y[6 * i + i] = 1.0;
+    }
+    let c = train.damping(&[true, true]);
+    for w in breaks.windows(2) {
+        let (ta, tb) = (w[0], w[1]);
+        if tb - ta <= 1e-15 * t_per {
+            continue;
+        }
+        let mid = 0.5 * (ta + tb);
+        let sys = SegmentSystem {
+            train,
+            rpm,
+            k: train.stiffness(&[true, true], rpm, Some(mid)),
+            c: c.clone(),
+            k_mesh: (0..2)
+                .map(|m| train.mesh_stiffness_at(m, rpm, mid))
+                .collect(),
+            preload,
+        };
+        let n = ((64.0 * (tb - ta) / t_per).ceil() as usize).max(1) * scale;
+        let h = (tb - ta) / n as f64;
+        let mut out = [0.0; 42];
+        for s in 0..n {
+            strutt_ode::Rk4::step(&sys, ta + s as f64 * h, &y, h, &mut out);
+            y = out;
+        }
+    }
+    // y₀ = (I − Φ)⁻¹ y_p(T) by Gaussian elimination.
+    let mut a = [[0.0; 7]; 6];
+    for r in 0..6 {
+        for col in 0..6 {
+            a[r][col] = f64::from(u8::from(r == col)) - y[6 * col + r];
+        }
+        a[r][6] = y[36 + r];
+    }
+    for k in 0..6 {
+        let p = (k..6)
+            .max_by(|&i, &j| a[i][k].abs().total_cmp(&a[j][k].abs()))
+            .unwrap();
+        a.swap(k, p);
+        for i in k + 1..6 {
+            let f = a[i][k] / a[k][k];
+            for j in k..7 {
+                a[i][j] -= f * a[k][j];
+            }
+        }
+    }
+    let mut x = [0.0; 6];
+    for k in (0..6).rev() {
+        let mut s = a[k][6];
+        for j in k + 1..6 {
+            s -= a[k][j] * x[j];
+        }
+        x[k] = s / a[k][k];
+    }
+    x
+}
+
+/// Rectangular meshes: the exact flow against an independent RK4 integration (the
+/// workspace's `strutt_ode::Rk4` on the physical 6-state system, steps ending on every
+/// stiffness switch). The RK4 error falls 16-fold per halving of the step (fourth order,
+/// measured ratios in [14.5, 17] once asymptotic), and the Richardson extrapolation (16 y_{h/2} − y_h)/15 of
+/// the two finest runs agrees with the exact body rotations and mesh forces at t = 0 to 1e-8.
+#[test]
+fn rectangular_exact_matches_richardson_rk4() {
+    let d: DriveModel = drive_data(
+        MeshStiffness::Rectangular {
+            contact_ratio: 1.6,
+            stiffness_ratio: 0.7,
+            phase: 0.3,
+        },
+        0.37,
+    )
+    .build()
+    .unwrap();
+    let train = GearTrain::from_drive(&d);
+    let (rpm, preload) = (70.0, 100.0);
+    let case = LoadCase {
+        torque: train.constant_torque(preload),
+        kinematic: true,
+    };
+    let orbit = PeriodicOrbit::solve(
+        &train,
+        rpm,
+        &[ContactState::Contact; 2],
+        &[case],
+        &ForcedOptions::default(),
+    )
+    .unwrap();
+    let exact_q: Vec<f64> = (0..3)
+        .map(|i| orbit.value(Quantity::BodyAngle(i), &[1.0], 0.0))
+        .collect();
+    let exact_f: Vec<f64> = (0..2)
+        .map(|c| orbit.value(Quantity::MeshForce(c), &[1.0], 0.0))
+        .collect();
+    // Mesh forces at t = 0 from an RK4 state, with the first segment's stiffness.
+    let forces = |y: &[f64; 6]| -> Vec<f64> {
+        (0..2)
+            .map(|c| {
+                let m = &train.meshes[c];
+                let g = m.vector(3);
+                let (e, de) = train.ste(c, rpm, 0.0);
+                let u: f64 = (0..3).map(|i| g[i] * y[i]).sum::<f64>() - e;
+                let du: f64 = (0..3).map(|i| g[i] * y[3 + i]).sum::<f64>() - de;
+                train.mesh_stiffness_at(c, rpm, 1e-12) * u + m.damping * du
+            })
+            .collect()
+    };
+    let runs: Vec<[f64; 6]> = [8, 16, 32, 64]
+        .iter()
+        .map(|&s| rk4_periodic_state(&train, rpm, preload, s))
+        .collect();
+    let qscale = exact_q.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    let errs: Vec<f64> = runs
+        .iter()
+        .map(|y| (0..3).fold(0.0f64, |a, i| a.max((y[i] - exact_q[i]).abs())) / qscale)
+        .collect();
+    // 8 × the base counts is pre-asymptotic (ratio 13.6); the finer ratios approach 16.
+    for w in errs.windows(2).skip(1) {
+        let ratio = w[0] / w[1];
+        assert!((14.5..17.0).contains(&ratio), "order: errors {errs:?}");
+    }
+    let (y1, y2) = (&runs[2], &runs[3]);
+    let rich: [f64; 6] = std::array::from_fn(|i| (16.0 * y2[i] - y1[i]) / 15.0);
+    for i in 0..3 {
+        assert!(
+            (rich[i] - exact_q[i]).abs() <= 1e-8 * qscale,
+            "q{i}: {} vs {}",
+            rich[i],
+            exact_q[i]
+        );
+    }
+    let fr = forces(&rich);
+    for c in 0..2 {
+        assert!(
+            (fr[c] - exact_f[c]).abs() <= 1e-8 * exact_f[c].abs(),
+            "F{c}: {} vs {}",
+            fr[c],
+            exact_f[c]
+        );
+    }
+}

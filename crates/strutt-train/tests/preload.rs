@@ -49,8 +49,10 @@ fn drive_data(shape: MeshStiffness) -> DriveData {
 /// The robot-joint drive of the design issue: 17/136 teeth, module 3, rectangular mesh
 /// ε = 1.55 with 25 % peak-to-peak variation, k_m = 4.4e8 / 2.6e8 N/m, pinions 0.012 / 0.009
 /// kg m², worm stages 1.5e5 N m/rad, 25 N m pre-load, 380 N m load, pinions 75° apart.
-/// ASSUMED (the issue does not give them): bull gear + output 2.0 kg m², mesh damping ratio
-/// 0.04, worm damping ratio 0.03, no STE.
+/// The bull gear + output inertia is not in the issue; 6.0 kg m² puts the lowest mode at
+/// 205.76 Hz, the issue's 205.8 Hz mode (2.0 kg m² would put it at 330 Hz, with no empty
+/// band below 1000 rpm). ASSUMED: mesh damping ratio 0.04, worm damping ratio 0.03 (the
+/// issue's "4 % and 3 %"), no STE.
 pub fn robot_joint() -> GearTrain {
     let eps = 1.55;
     let r = strutt_model::physical::ratio_from_variation(eps, 0.25);
@@ -62,7 +64,7 @@ pub fn robot_joint() -> GearTrain {
         pinion_inertia: None,
         pinion_a_inertia: Some(0.012),
         pinion_b_inertia: Some(0.009),
-        gear_inertia: 2.0,
+        gear_inertia: 6.0,
         mesh_stiffness: Some(4.4e8),
         stiffness: Some(MeshStiffness::Rectangular {
             contact_ratio: eps,
@@ -206,11 +208,21 @@ fn robot_joint_empty_band() {
     assert_eq!(sweep.bands.len(), 1, "{:?}", sweep.bands);
     let b = &sweep.bands[0];
     assert!(b.from_refined && b.to_refined);
-    // The issue reports 705–743 rpm (its bull-gear inertia unknown; 2.0 kg m² here).
+    // The issue reports 705–743 rpm, the 1× resonance of its 205.8 Hz mode.
+    let modes = strutt_model::train::modes::modes(&train, &train.all_engaged());
     assert!(
-        (b.from_rpm - 705.0).abs() < 15.0 && (b.to_rpm - 743.0).abs() < 15.0,
+        (modes[0].frequency_hz - 205.8).abs() < 0.1,
+        "{}",
+        modes[0].frequency_hz
+    );
+    assert!(
+        (b.from_rpm - 705.0).abs() < 3.0 && (b.to_rpm - 743.0).abs() < 3.0,
         "{b:?}"
     );
+    println!("lowest mode {:.4} Hz", modes[0].frequency_hz);
+    println!("band {:.9} – {:.9} rpm: {}", b.from_rpm, b.to_rpm, b.reason);
+    let at480 = preload_at(&train, 480.0, &ForcedOptions::default()).unwrap();
+    println!("required at 480 rpm: {:?}", at480.required);
     assert!(!b.reason.is_empty());
     for p in &sweep.points {
         let inside = p.rpm > b.from_rpm && p.rpm < b.to_rpm;
