@@ -25,6 +25,14 @@ pub const FILE_MODE: u32 = 0o666;
 /// (or is a symbolic link to nothing) is an [`io::ErrorKind::NotADirectory`] error naming
 /// it and what it is, instead of the bare "File exists" of `create_dir_all`.
 pub fn create_dir_all(dir: &Path) -> io::Result<()> {
+    check_dir(dir)?;
+    std::fs::create_dir_all(dir)
+}
+
+/// Whether `dir` is a directory or can be created as one, without creating anything: the
+/// nearest existing component of the path must be a directory (symbolic links followed),
+/// else an [`io::ErrorKind::NotADirectory`] error names it and what it is.
+pub fn check_dir(dir: &Path) -> io::Result<()> {
     for a in dir.ancestors().filter(|a| !a.as_os_str().is_empty()) {
         let Ok(link) = std::fs::symlink_metadata(a) else {
             continue;
@@ -49,7 +57,7 @@ pub fn create_dir_all(dir: &Path) -> io::Result<()> {
             ),
         ));
     }
-    std::fs::create_dir_all(dir)
+    Ok(())
 }
 
 /// Stream into a temporary file beside `path`, then rename it over `path`. With `sync`, the

@@ -174,10 +174,9 @@ pub(crate) fn open_progress_dir(
     count: usize,
     discarded: &mut usize,
 ) -> Result<Vec<String>, ShardError> {
-    std::fs::create_dir_all(dir).map_err(|e| ShardError::Io {
-        path: dir.to_path_buf(),
-        message: format!("cannot create the progress directory: {e}"),
-    })?;
+    // strutt-io's creation names a file, device or dangling link in the way.
+    strutt_io::create_dir_all(dir)
+        .map_err(|e| crate::shard::io_error(dir, "cannot create the progress directory", e))?;
     let wanted: Vec<String> = (0..count).map(|i| chunk_file_name(i, count)).collect();
     if let Ok(rd) = std::fs::read_dir(dir) {
         for e in rd.flatten() {

@@ -123,6 +123,13 @@ pub enum ShardError {
         /// The OS error.
         message: String,
     },
+    /// The output directory cannot be one (a file, a device such as /dev/null or a dangling
+    /// symbolic link is in the way): bad input, nothing written.
+    #[error("invalid output directory: {message}")]
+    NotADirectory {
+        /// Which component is in the way, and what it is.
+        message: String,
+    },
     /// A file is cut short, altered or not a block file at all.
     #[error("shard {path} is truncated or corrupt: {reason}")]
     Corrupt {
@@ -709,6 +716,21 @@ pub fn decode(path: &Path, bytes: &[u8]) -> Result<(BlockHeader, Block), ShardEr
     Ok((header, block))
 }
 
+/// An I/O error on `path`: [`ShardError::NotADirectory`] when the output directory cannot
+/// be one (strutt-io names the component in the way), [`ShardError::Io`] otherwise.
+pub(crate) fn io_error(path: &Path, what: &str, e: std::io::Error) -> ShardError {
+    if e.kind() == std::io::ErrorKind::NotADirectory {
+        ShardError::NotADirectory {
+            message: e.to_string(),
+        }
+    } else {
+        ShardError::Io {
+            path: path.to_path_buf(),
+            message: format!("{what}: {e}"),
+        }
+    }
+}
+
 /// Largest payload of a single-mesh block file (bytes): every point of the largest map the
 /// raster memory cap admits ([`crate::spec::DEFAULT_MEMORY_CAP`] /
 /// [`crate::spec::RASTER_BYTES_PER_CELL`] points of [`BYTES_PER_POINT`] bytes).
@@ -806,10 +828,7 @@ pub fn write_block(
 
 /// Write `bytes` to `path` through a temporary file and a rename (strutt-io's writer).
 pub fn write_atomic(path: &Path, bytes: &[u8], sync: bool) -> Result<(), ShardError> {
-    strutt_io::write_atomic(path, bytes, sync).map_err(|e| ShardError::Io {
-        path: path.to_path_buf(),
-        message: format!("cannot write: {e}"),
-    })
+    strutt_io::write_atomic(path, bytes, sync).map_err(|e| io_error(path, "cannot write", e))
 }
 
 /// One shard file read from disk.
