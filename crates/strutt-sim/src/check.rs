@@ -27,9 +27,17 @@
 //!     a jump it must make leaves the stable branches and fails (d).) The window is the
 //!     case's speed range (`CheckOptions::from_case`), [`DEFAULT_WINDOW`] only without one.
 //! (d) **Stability vs reached states.** Every settled period-1 sweep point must lie on a
-//!     stable part of the shooting and of the HB curve: its amplitude within
-//!     [`BRANCH_MATCH_TOLERANCE`] of the peak amplitude from the curve interpolated at its Ω,
-//!     on a segment whose ends are not both unstable.
+//!     stable part of the shooting and of the HB curve (the exact flow on a rectangular
+//!     stiffness, named so): its amplitude within the curve's tolerance of the peak amplitude
+//!     from the curve interpolated at its Ω, on a segment whose ends are not both unstable.
+//!     The tolerance follows from the curve's method ([`BranchTolerance`], stated with its
+//!     reason): [`BRANCH_MATCH_TOLERANCE`] for shooting and the exact flow (no truncation),
+//!     plus [`HB_CURVE_TRUNCATION_FACTOR`] × the first-order truncation estimate at the H used
+//!     for harmonic balance ([`hb_truncation_estimate`]; a stiffness with jumps has harmonics
+//!     ∝ 1/k and converges slowly).
+//!
+//! The shooting curve of (c), (d) is continued in Ω bands of ratio ≤ [`SHOOTING_BAND_RATIO`],
+//! each with the RK4 steps per period of its own lowest Ω.
 
 use crate::poincare::PeriodicityOptions;
 use crate::shooting::{ShootingFrc, ShootingFrcOptions, ShootingOptions, orbit_samples, shoot};
@@ -284,6 +292,8 @@ pub struct CheckReport {
     pub window: (f64, f64),
     /// Options used.
     pub options: CheckOptions,
+    /// The tolerances of (d), per curve, with the reason each follows from its method.
+    pub branch_tolerances: Vec<BranchTolerance>,
     /// The HB curve of (c) (for figures).
     #[serde(skip)]
     pub hb: Option<Frc>,
@@ -535,6 +545,139 @@ fn check_orbits(params: &Params, omega: f64, rows: &mut Vec<CheckRow>) -> Result
     Ok(())
 }
 
+/// The shooting curve over [lo, hi] in bands of Ω ratio ≤ [`SHOOTING_BAND_RATIO`], each with
+/// the RK4 steps per period of its own lowest Ω (one band over the whole window takes the
+/// steps of its lowest Ω everywhere: 20–1000 rpm of a spur pair is an Ω ratio of 50, so the
+/// orbits near the top of the window — where the folds are — were integrated with 50 times
+/// the steps per natural period they need). Each band continues from the previous band's
+/// last orbit, at the same arclength scales (so the same resolution as one continuation over
+/// the window); band ends are moved off the folds of the HB (or exact-flow) curve `hb`, where
+/// the branch is single-valued, so that each band's branch leaves through its far end.
+pub fn banded_shooting(
+    params: &Params,
+    lo: f64,
+    hi: f64,
+    guess: [f64; 2],
+    hb: &Frc,
+) -> Result<ShootingFrc, CheckError> {
+    let err = |e: crate::shooting::ShootingError| solver("shooting continuation")(e.to_string());
+    let hb_curve: Vec<(f64, f64, bool)> = hb
+        .points
+        .iter()
+        .map(|o| (o.omega, o.amplitude, o.stable))
+        .collect();
+    let single_valued = |w: f64| {
+        curve_at(&hb_curve, w).len() <= 1
+            && hb
+                .folds
+                .iter()
+                .all(|f| (f.point.omega - w).abs() > BAND_FOLD_CLEARANCE * w)
+    };
+    let mut ends = vec![lo];
+    let mut b = lo * SHOOTING_BAND_RATIO;
+    while b < hi / BAND_MIN_LAST {
+        // The nearest single-valued Ω below b (bands only shrink), else no break here.
+        if let Some(w) = (0..BAND_SHIFTS)
+            .map(|i| b * (1.0 - BAND_SHIFT_STEP * i as f64))
+            .find(|&w| w > ends[ends.len() - 1] * BAND_MIN_LAST && single_valued(w))
+        {
+            ends.push(w);
+        }
+        b *= SHOOTING_BAND_RATIO;
+    }
+    ends.push(hi);
+    let mut so = ShootingFrcOptions::new(lo, ends[1]);
+    so.continuation.ds_max = CHECK_DS_MAX;
+    // One arclength scale in Ω for every band: the whole window's width.
+    so.continuation.p_scale = hi - lo;
+    let mut sh = crate::shooting::shooting_frc(params, guess, &so).map_err(err)?;
+    for w in ends.windows(2).skip(1) {
+        let last = sh.points.last().map(|o| (o.omega, o.y0));
+        let Some((w_last, y_last)) = last else { break };
+        // Chain only from a branch that left its band through the far end.
+        if !sh.outcome.is_complete() || (w_last - w[0]).abs() > BAND_END_SLACK * w[0] {
+            break;
+        }
+        let mut o = ShootingFrcOptions::new(w[0], w[1]);
+        o.continuation = sh.options.continuation;
+        let next = crate::shooting::shooting_frc(params, y_last, &o).map_err(err)?;
+        // The band's first point repeats the previous band's last.
+        sh.points.extend(next.points.iter().skip(1).cloned());
+        sh.domega_ds.extend(next.domega_ds.iter().skip(1));
+        sh.folds.extend(next.folds);
+        sh.period_doublings.extend(next.period_doublings);
+        sh.grazing.extend(next.grazing);
+        sh.stats.accepted += next.stats.accepted;
+        sh.stats.rejected += next.stats.rejected;
+        sh.stats.newton_iterations += next.stats.newton_iterations;
+        sh.stats.refine_iterations += next.stats.refine_iterations;
+        sh.stats.evaluations += next.stats.evaluations;
+        sh.outcome = next.outcome;
+        sh.options.omega_end = w[1];
+    }
+    Ok(sh)
+}
+
+/// The sweep grid (ascending) and the indices [a, b] of the part of it where the shooting
+/// curve is continued: the Ω extent of the HB (or exact-flow) curve's points with contact loss
+/// and of its folds, period doublings and grazing points, widened by the factor
+/// [`NONLINEAR_MARGIN`] each way, extended to at least the top [`SHOOTING_BAND_RATIO`]× of
+/// the window (so the curve exists for the chart), and snapped outward to grid speeds.
+/// Outside it every orbit of the curve keeps the teeth in contact: the mesh is linear there
+/// and has one periodic orbit per speed.
+fn nonlinear_window(hb: &Frc, sw: &SweepResult) -> (Vec<f64>, usize, usize) {
+    let mut grid: Vec<f64> = sw.up.points.iter().map(|s| s.omega).collect();
+    grid.sort_by(f64::total_cmp);
+    let n = grid.len();
+    let (lo, hi) = (grid[0], grid[n - 1]);
+    let events = hb
+        .folds
+        .iter()
+        .chain(&hb.period_doublings)
+        .chain(&hb.grazing)
+        .map(|e| e.point.omega);
+    let (mut a, mut b) = hb
+        .points
+        .iter()
+        .filter(|p| p.contact != strutt_hb::ContactState::NoImpact)
+        .map(|p| p.omega)
+        .chain(events)
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), w| {
+            (a.min(w), b.max(w))
+        });
+    a = (a / NONLINEAR_MARGIN).min(hi / SHOOTING_BAND_RATIO).max(lo);
+    b = if b.is_finite() {
+        (b * NONLINEAR_MARGIN).min(hi)
+    } else {
+        hi
+    };
+    b = b.max(a);
+    let i_a = grid.iter().rposition(|&w| w <= a).unwrap_or(0);
+    let i_b = grid.iter().position(|&w| w >= b).unwrap_or(n - 1);
+    // At least one grid step wide (the continuation needs two distinct ends).
+    let i_b = i_b.max((i_a + 1).min(n - 1));
+    let i_a = i_a.min(i_b.saturating_sub(1));
+    (grid, i_a, i_b)
+}
+
+/// Factor by which the nonlinear part of the window is widened each way (see
+/// `nonlinear_window`).
+pub const NONLINEAR_MARGIN: f64 = 1.25;
+
+/// Largest Ω ratio of one band of the check's shooting curve (see `banded_shooting`): the
+/// steps per period of a band are those of its lowest Ω, at most this factor more than the
+/// band's highest Ω needs.
+pub const SHOOTING_BAND_RATIO: f64 = 2.0;
+/// A band end keeps this relative distance in Ω from every fold of the HB curve.
+const BAND_FOLD_CLEARANCE: f64 = 0.02;
+/// Tries (and relative step) when moving a band end down off a fold.
+const BAND_SHIFTS: usize = 10;
+const BAND_SHIFT_STEP: f64 = 0.03;
+/// No band narrower than this Ω ratio (the last one is merged into its neighbour).
+const BAND_MIN_LAST: f64 = 1.2;
+/// How close (relative) a band's last orbit must lie to the band end to start the next band.
+const BAND_END_SLACK: f64 = 1e-6;
+
 /// Amplitude of a curve interpolated at Ω on every segment crossing Ω: (amplitude,
 /// segment has a stable end).
 fn curve_at(points: &[(f64, f64, bool)], omega: f64) -> Vec<(f64, bool)> {
@@ -562,6 +705,7 @@ fn check_folds_and_stability(
     window: (f64, f64),
     n: usize,
     rows: &mut Vec<CheckRow>,
+    tolerances: &mut Vec<BranchTolerance>,
 ) -> Result<(Frc, ShootingFrc, SweepResult), CheckError> {
     let (lo, hi) = window;
     let mut fo = FrcOptions::new(params, lo, hi);
@@ -580,11 +724,31 @@ fn check_folds_and_stability(
         ),
     )
     .map_err(|e| solver("sweep")(e.to_string()))?;
-    let guess = sw.up.points[0].end_state;
-    let mut so = ShootingFrcOptions::new(lo, hi);
-    so.continuation.ds_max = CHECK_DS_MAX;
-    let sh = crate::shooting::shooting_frc(params, guess, &so)
-        .map_err(|e| solver("shooting continuation")(e.to_string()))?;
+    // The shooting curve is continued where the response is nonlinear (see
+    // `nonlinear_window`); at the sweep speeds outside, where the teeth stay in contact and the
+    // periodic orbit is the one of a linear system, shooting solves each speed directly from
+    // the sweep's state.
+    let (grid, i_a, i_b) = nonlinear_window(&hb, &sw);
+    let (w_a, w_b) = (grid[i_a], grid[i_b]);
+    let start = sw
+        .up
+        .points
+        .iter()
+        .find(|s| s.omega == w_a)
+        .map_or(sw.up.points[0].end_state, |s| s.end_state);
+    let sh = banded_shooting(params, w_a, w_b, start, &hb)?;
+    let sopts = ShootingOptions::default();
+    let mut direct: Vec<(f64, f64, bool)> = Vec::new();
+    for s in sw
+        .up
+        .points
+        .iter()
+        .filter(|s| s.omega < w_a || s.omega > w_b)
+    {
+        let o = shoot(&params.with_omega(s.omega), s.end_state, 1, &sopts)
+            .map_err(|e| solver("shooting")(e.to_string()))?;
+        direct.push((s.omega, o.amplitude, o.stable));
+    }
     let step = (hi - lo) / (n.max(2) - 1) as f64;
     // Completeness.
     rows.push(row(
@@ -598,8 +762,15 @@ fn check_folds_and_stability(
         },
         0.0,
         format!(
-            "values: complete; HB {} (H = {}), shooting {}",
-            hb.outcome, hb.harmonics, sh.outcome
+            "values: complete; HB {} (H = {}), shooting {} over Ω ∈ [{}, {}] (the HB curve's contact loss, folds, period doublings and grazing, widened by a factor {} and to at least the top {}× of the window), direct shooting at the {} sweep speeds outside (teeth in contact there: one periodic orbit)",
+            hb.outcome,
+            hb.harmonics,
+            sh.outcome,
+            sig4(w_a),
+            sig4(w_b),
+            sig4(NONLINEAR_MARGIN),
+            sig4(SHOOTING_BAND_RATIO),
+            direct.len()
         ),
     ));
     // Folds: HB vs shooting.
@@ -650,9 +821,23 @@ fn check_folds_and_stability(
         .collect();
     let sh_peak = sh_points
         .iter()
+        .chain(&direct)
         .map(|c| c.1)
         .fold(0.0f64, f64::max)
         .max(1e-300);
+    // The shooting orbits at Ω: on the continued curve inside its window, else the direct
+    // solve at that sweep speed.
+    let shooting_at = |w: f64| -> Vec<(f64, bool)> {
+        if w >= w_a * (1.0 - SEGMENT_SLACK) && w <= w_b * (1.0 + SEGMENT_SLACK) {
+            curve_at(&sh_points, w)
+        } else {
+            direct
+                .iter()
+                .filter(|d| (d.0 - w).abs() <= SEGMENT_SLACK * w)
+                .map(|d| (d.1, d.2))
+                .collect()
+        }
+    };
     for (dir, br) in [("up", &sw.up), ("down", &sw.down)] {
         for j in &br.jumps {
             let (a, b) = j.interval();
@@ -669,7 +854,7 @@ fn check_folds_and_stability(
                 // grid points, in both directions). It is consistent only if one continuous
                 // stable shooting branch runs through both sweep states: check that.
                 let on_branch = |w: f64, amp: f64| {
-                    curve_at(&sh_points, w)
+                    shooting_at(w)
                         .iter()
                         .filter(|c| c.1)
                         .map(|c| (c.0 - amp).abs() / sh_peak)
@@ -714,18 +899,33 @@ fn check_folds_and_stability(
     // which the up-sweep is on another branch) rightly shows none. A sweep that fails to jump
     // where it must is caught by (d): its settled states would leave the stable branches.
     // (d) stability vs the states the sweeps reach.
-    let sh_curve: Vec<(f64, f64, bool)> = sh
-        .points
-        .iter()
-        .map(|o| (o.omega, o.amplitude, o.stable))
-        .collect();
     let hb_curve: Vec<(f64, f64, bool)> = hb
         .points
         .iter()
         .map(|o| (o.omega, o.amplitude, o.stable))
         .collect();
-    for (label, curve) in [("shooting", &sh_curve), ("HB", &hb_curve)] {
-        let peak = curve.iter().map(|c| c.1).fold(0.0f64, f64::max).max(1e-300);
+    let sweep_omegas: Vec<f64> = sw.up.points.iter().map(|s| s.omega).collect();
+    let hb_peak = hb_curve
+        .iter()
+        .map(|c| c.1)
+        .fold(0.0f64, f64::max)
+        .max(1e-300);
+    let hb_tol = curve_tolerance(params, &hb, &sweep_omegas, hb_peak);
+    let hb_label = hb_tol.curve.clone();
+    let sh_tol = BranchTolerance {
+        curve: "shooting".into(),
+        tolerance: BRANCH_MATCH_TOLERANCE,
+        reason: format!(
+            "shooting on RK4 periods: no truncation; {} of the peak for the sweep's settling and the curve's interpolation between its points",
+            sig4(BRANCH_MATCH_TOLERANCE)
+        ),
+    };
+    let hb_at = |w: f64| curve_at(&hb_curve, w);
+    let curves: [(&str, &CurveAt<'_>, f64, f64); 2] = [
+        ("shooting", &shooting_at, sh_tol.tolerance, sh_peak),
+        (hb_label.as_str(), &hb_at, hb_tol.tolerance, hb_peak),
+    ];
+    for (label, curve, tol, peak) in curves {
         for (dir, br) in [("up", &sw.up), ("down", &sw.down)] {
             let pts: Vec<_> = br
                 .points
@@ -736,13 +936,13 @@ fn check_folds_and_stability(
             let mut matched = 0usize;
             let mut worst_at = f64::NAN;
             for s in &pts {
-                let cands = curve_at(curve, s.omega);
+                let cands = curve(s.omega);
                 let best = cands
                     .iter()
                     .filter(|c| c.1)
                     .map(|c| (c.0 - s.amplitude).abs() / peak)
                     .fold(f64::INFINITY, f64::min);
-                if best <= BRANCH_MATCH_TOLERANCE {
+                if best <= tol {
                     matched += 1;
                 }
                 if best > worst {
@@ -755,7 +955,7 @@ fn check_folds_and_stability(
                 matched,
                 pts.len(),
                 worst,
-                BRANCH_MATCH_TOLERANCE,
+                tol,
                 format!(
                     "value_a = sweep points matched / value_b = settled period-1 points; difference = worst |A_sweep − A_branch| / peak amplitude over stable segments ({}); {} other points (not period 1 or not settled)",
                     if worst_at.is_finite() {
@@ -768,7 +968,132 @@ fn check_folds_and_stability(
             ));
         }
     }
+    tolerances.push(sh_tol);
+    tolerances.push(hb_tol);
     Ok((hb, sh, sw))
+}
+
+/// The (amplitude, stable) of a curve's orbits at Ω.
+type CurveAt<'a> = dyn Fn(f64) -> Vec<(f64, bool)> + 'a;
+
+/// The tolerance of one curve in (d) and why (stated in the report).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BranchTolerance {
+    /// The curve: "shooting", "HB" (harmonic balance) or "exact flow".
+    pub curve: String,
+    /// Largest |A_sweep − A_curve| / peak accepted.
+    pub tolerance: f64,
+    /// How the tolerance follows from the method.
+    pub reason: String,
+}
+
+/// Safety factor on the first-order truncation estimate of an HB curve (see
+/// [`hb_truncation_estimate`]: it neglects the coupling of the dropped harmonics back into the
+/// kept ones, a higher-order effect in the stiffness variation).
+pub const HB_CURVE_TRUNCATION_FACTOR: f64 = 2.0;
+/// Highest order summed by [`hb_truncation_estimate`] (beyond 40/Ω the terms fall off like
+/// |κ_k| / (kΩ)², negligible).
+pub const MAX_TRUNCATION_ORDER: usize = 100_000;
+/// The sum runs to max(5H, 40/Ω).
+const TRUNCATION_SPAN_H: usize = 5;
+const TRUNCATION_SPAN_OMEGA: f64 = 40.0;
+
+/// First-order estimate of what an H-harmonic balance drops at Ω: the response of the mesh
+/// to its own harmonics k > H, each on the diagonal of the operator (exact for a constant
+/// stiffness): Σ_{k>H} (F̄ |κ_k| + η_k k² Ω²) / |1 − k²Ω² + 2iζkΩ| — the stiffness harmonic κ_k
+/// acting on the mean deflection F̄ and the STE harmonic η_k, both forcing order k. Every
+/// harmonic of amplitude a changes the half peak-to-peak by at most a, so the sum bounds the
+/// amplitude error to first order. For a stiffness with a jump κ_k ∝ 1/k (the rectangular
+/// wave): the sum decays only like 1/H² and holds the free ringing near kΩ = 1 that an H below
+/// 1/Ω misses altogether. `kappa` holds κ_k at index k − 1.
+pub fn hb_truncation_estimate(params: &Params, kappa: &[f64], h: usize, omega: f64) -> f64 {
+    let k_end = (TRUNCATION_SPAN_H * h)
+        .max((TRUNCATION_SPAN_OMEGA / omega).ceil() as usize)
+        .min(MAX_TRUNCATION_ORDER);
+    let (z, fbar) = (params.zeta, params.fbar.abs());
+    let mut sum = 0.0;
+    for k in h + 1..=k_end {
+        let kw = k as f64 * omega;
+        let kap = kappa.get(k - 1).copied().unwrap_or(0.0);
+        let eta: f64 = params
+            .ste
+            .iter()
+            .filter(|e| e.order as usize == k)
+            .map(|e| e.amplitude)
+            .sum();
+        // |1 − k²Ω² + 2iζkΩ|
+        let d = (1.0 - kw * kw).hypot(2.0 * z * kw);
+        sum += (fbar * kap + eta * kw * kw) / d;
+    }
+    sum
+}
+
+/// The (d) tolerance of the HB or exact-flow curve `hb` over the sweep's Ω values: the
+/// exact flow has no truncation (the shooting curve's allowance); harmonic balance adds
+/// [`HB_CURVE_TRUNCATION_FACTOR`] × its truncation estimate at the H used
+/// ([`hb_truncation_estimate`], largest over the sweep's Ω, relative to the curve's peak).
+fn curve_tolerance(params: &Params, hb: &Frc, omegas: &[f64], peak: f64) -> BranchTolerance {
+    use strutt_hb::SolverMethod;
+    match hb.method {
+        SolverMethod::PiecewiseExact => BranchTolerance {
+            curve: "exact flow".into(),
+            tolerance: BRANCH_MATCH_TOLERANCE,
+            reason: format!(
+                "exact flow between the stiffness switches: no truncation; {} of the peak for the sweep's settling and the curve's interpolation between its points",
+                sig4(BRANCH_MATCH_TOLERANCE)
+            ),
+        },
+        SolverMethod::HarmonicBalance => {
+            let h = hb.harmonics;
+            let w_min = omegas.iter().copied().fold(f64::INFINITY, f64::min);
+            let k_max = (TRUNCATION_SPAN_H * h)
+                .max((TRUNCATION_SPAN_OMEGA / w_min).ceil() as usize)
+                .min(MAX_TRUNCATION_ORDER);
+            let mut kappa = vec![0.0; k_max];
+            for c in params.stiffness.harmonics(k_max) {
+                if let Some(v) = kappa.get_mut(c.order as usize - 1) {
+                    *v = c.amplitude.abs();
+                }
+            }
+            let (mut worst, mut at) = (0.0f64, f64::NAN);
+            for &w in omegas {
+                let e = hb_truncation_estimate(params, &kappa, h, w);
+                if e > worst {
+                    (worst, at) = (e, w);
+                }
+            }
+            let rel = worst / peak;
+            // How the stiffness harmonics fall off at the H used: κ_k ∝ k^−p, p from the
+            // largest |κ| in [H/4, H/2] and in [H/2, H] (zero orders of a rectangular wave
+            // skipped by taking maxima).
+            let band_max = |a: usize, b: usize| {
+                kappa[a.max(1) - 1..b.min(k_max)]
+                    .iter()
+                    .copied()
+                    .fold(0.0f64, f64::max)
+            };
+            let (k1, k2) = (band_max(h / 4, h / 2), band_max(h / 2, h));
+            let decay = if k1 > 0.0 && k2 > 0.0 && h >= 8 {
+                format!(
+                    "the stiffness harmonics fall off like k^−{} at H = {h} (1/k for a stiffness with jumps)",
+                    sig4((k1 / k2).ln() / 2f64.ln())
+                )
+            } else {
+                format!("H = {h}")
+            };
+            BranchTolerance {
+                curve: "HB".into(),
+                tolerance: BRANCH_MATCH_TOLERANCE + HB_CURVE_TRUNCATION_FACTOR * rel,
+                reason: format!(
+                    "harmonic balance truncated at H = {h}: {decay}; the harmonics it drops, Σ_(k>H) (F̄|κ_k| + η_k k²Ω²)/|1 − k²Ω² + 2iζkΩ|, are {} of the peak at Ω = {} (largest over the sweep); tolerance = {} + {} × that",
+                    sig4(rel),
+                    sig4(at),
+                    sig4(BRANCH_MATCH_TOLERANCE),
+                    sig4(HB_CURVE_TRUNCATION_FACTOR)
+                ),
+            }
+        }
+    }
 }
 
 /// Run all the checks for `params` (validated).
@@ -852,7 +1177,14 @@ pub fn run_checks(params: &Params, opts: &CheckOptions) -> Result<CheckReport, C
     let mut rows = Vec::new();
     check_growth(params, &omegas, opts.growth_periods, &mut rows)?;
     check_orbits(params, orbit_omega, &mut rows)?;
-    let (hb, sh, sw) = check_folds_and_stability(params, window, opts.sweep_points, &mut rows)?;
+    let mut branch_tolerances = Vec::new();
+    let (hb, sh, sw) = check_folds_and_stability(
+        params,
+        window,
+        opts.sweep_points,
+        &mut rows,
+        &mut branch_tolerances,
+    )?;
     let passed = rows.iter().filter(|r| r.pass).count();
     let failed = rows.len() - passed;
     Ok(CheckReport {
@@ -863,6 +1195,7 @@ pub fn run_checks(params: &Params, opts: &CheckOptions) -> Result<CheckReport, C
         orbit_omega,
         window,
         options: opts.clone(),
+        branch_tolerances,
         hb: Some(hb),
         shooting: Some(sh),
         sweeps: Some(sw),
