@@ -10,6 +10,8 @@
 //! - [`floquet`]: multipliers, ρ ± δρ, verdict, instability type and tongue at one speed;
 //! - [`map`]: stability over input speed × a mesh phase, a mesh's variation or a spring's
 //!   stiffness, boundaries refined;
+//! - [`preload`]: the pre-load that keeps every mesh closed, per speed, over a range (empty
+//!   bands with their edges) and over speed × a mesh phase (best placement);
 //! - [`response`]: the periodic forced response with its validity check;
 //! - [`speed`]: operating speeds and the work bound every solve checks first.
 
@@ -18,6 +20,7 @@ pub mod error;
 pub mod floquet;
 pub mod map;
 pub mod modes;
+pub mod preload;
 pub mod response;
 pub mod speed;
 

@@ -1,0 +1,111 @@
+//! `preload` of any gear train: the pre-load magnitude that keeps every mesh closed, per
+//! speed an interval [P_lo, P_hi] (possibly empty: then no number, the band with its edges and
+//! the reason), over a speed range the largest required outside the empty bands, and over
+//! speed × the phase of one mesh the map with the best placement. Exact on piecewise-constant
+//! meshes (the superposition F_m(t) = F_m⁰(t) + P s_m(t) of two exact periodic orbits, the
+//! extrema of the ratio −F⁰/s located on the flow).
+
+use crate::StudyError;
+use crate::case::TrainCase;
+use crate::speed::check_rpm;
+use serde::{Deserialize, Serialize};
+use strutt_model::error::ModelError;
+use strutt_train::forced::ForcedError;
+use strutt_train::preload::{
+    PhaseAxis, PreloadMap, PreloadOptions, PreloadSweep, preload_map, preload_sweep,
+};
+
+/// Most (speed × phase) points of one pre-load study.
+pub const MAX_POINTS: usize = 1_000_000;
+
+/// The result of `preload`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum PreloadResult {
+    /// One speed sweep at the case's phases.
+    Sweep {
+        /// The sweep.
+        #[serde(flatten)]
+        sweep: PreloadSweep,
+        /// The case's pre-load keeps every mesh closed at every speed of the sweep.
+        case_preload_sufficient: bool,
+    },
+    /// The (speed × mesh phase) map.
+    Map(PreloadMap),
+}
+
+fn forced_error(e: ForcedError) -> StudyError {
+    match e {
+        ForcedError::Invalid {
+            field,
+            value,
+            allowed,
+        } => StudyError::Input(ModelError::OutOfRange {
+            field,
+            value,
+            allowed,
+        }),
+        ForcedError::Unsupported(s) => StudyError::Input(ModelError::OutOfRange {
+            field: "train.preload".into(),
+            value: "(as given)".into(),
+            allowed: s,
+        }),
+        other => StudyError::Numerical(other.to_string()),
+    }
+}
+
+/// Pre-load sizing over `rpms`, at the case's phases or over `phase` (a mesh and its γ values).
+pub fn preload_study(
+    case: &TrainCase,
+    rpms: &[f64],
+    phase: Option<(usize, Vec<f64>)>,
+) -> Result<PreloadResult, StudyError> {
+    let train = &case.train;
+    if train.preload.is_none() {
+        return Err(ModelError::Missing {
+            field: "train.preload".into(),
+            hint: "pre-load sizing needs the pre-load pattern: a [train.preload] table".into(),
+        }
+        .into());
+    }
+    if rpms.is_empty() {
+        return Err(ModelError::range("--rpm", 0.0, "at least one speed").into());
+    }
+    for w in rpms.windows(2) {
+        if !(w[1] > w[0]) {
+            return Err(ModelError::range("--rpm", w[1], "strictly increasing speeds").into());
+        }
+    }
+    for &r in rpms {
+        check_rpm(train, "--rpm", r)?;
+    }
+    let opts = PreloadOptions::default();
+    match phase {
+        None => {
+            let sweep = preload_sweep(train, rpms, &opts).map_err(forced_error)?;
+            let p = train.preload_magnitude();
+            let ok = sweep.bands.is_empty() && sweep.points.iter().all(|s| s.feasible(p));
+            Ok(PreloadResult::Sweep {
+                sweep,
+                case_preload_sufficient: ok,
+            })
+        }
+        Some((mesh, gammas)) => {
+            if rpms.len().saturating_mul(gammas.len()) > MAX_POINTS {
+                return Err(ModelError::range(
+                    "--mesh-phase",
+                    gammas.len() as f64,
+                    format!("at most {MAX_POINTS} speed × phase points"),
+                )
+                .into());
+            }
+            for &g in &gammas {
+                strutt_model::drive::check_phase("--mesh-phase", g)?;
+            }
+            let axis = PhaseAxis::Phase { mesh, gammas };
+            Ok(PreloadResult::Map(
+                preload_map(train, rpms, &axis, &opts).map_err(forced_error)?,
+            ))
+        }
+    }
+}
