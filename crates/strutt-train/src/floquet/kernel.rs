@@ -43,6 +43,17 @@ pub(crate) const RHO_TARGET: f64 = 3.5;
 const TRUNCATION_SHARE: f64 = 0.1;
 /// Relative size (to the step budget) below which a stiffness Taylor coefficient is dropped.
 const KAPPA_NEGLIGIBLE: f64 = 1e-6;
+/// 1/(i+1) for the Taylor coefficients of the stiffness (a multiplication in the serial
+/// recurrence instead of a division).
+const RECIP: [f64; P_MAX + 1] = {
+    let mut r = [0.0; P_MAX + 1];
+    let mut i = 0;
+    while i <= P_MAX {
+        r[i] = 1.0 / (i + 1) as f64;
+        i += 1;
+    }
+    r
+};
 /// Most squarings of one exponential (2^60 sub-steps).
 pub(crate) const MAX_SQUARINGS: u32 = 60;
 
@@ -107,7 +118,6 @@ fn vec_arr<const N: usize>(v: &[f64]) -> [f64; N] {
     a[..v.len()].copy_from_slice(v);
     a
 }
-
 
 /// The step-size frequency ω_eff at `period` (see the module docs).
 pub(crate) fn omega_eff(sys: &FloquetSystem, lambda_max: f64, period: f64) -> f64 {
@@ -328,18 +338,20 @@ fn taylor_step<const N: usize, const S: usize>(
             let (s, co) = (j * tr.omega * tau0 + hm.phase).sin_cos();
             let cyc = [co, -s, -co, s];
             let mut t = hm.amplitude * h2;
+            let mut last = P_MAX;
             for i in 0..=P_MAX {
                 if i >= filled {
                     kap[i] = 0.0;
-                    filled = i + 1;
                 }
                 kap[i] += t * cyc[i & 3];
-                len = len.max(i + 1);
-                t *= theta / (i + 1) as f64;
+                t *= theta * RECIP[i];
                 if t.abs() < negligible && i as f64 >= theta {
+                    last = i;
                     break;
                 }
             }
+            filled = filled.max(last + 1);
+            len = len.max(last + 1);
         }
         wk.kap_len[c] = len;
     }
@@ -376,28 +388,64 @@ fn taylor_step<const N: usize, const S: usize>(
         {
             let (ya, yb) = (&wk.y[m + 1], &wk.y[m]);
             for i in 0..N {
-                let ri = &mut r[i];
+                let mut acc = [0.0f64; S];
                 for l in 0..N {
                     let a = mf * dh[i][l];
                     let b = k0h[i][l];
-                    if a == 0.0 && b == 0.0 {
-                        continue;
-                    }
                     for col in 0..S {
-                        ri[col] += a * ya[l][col] + b * yb[l][col];
+                        acc[col] += a * ya[l][col] + b * yb[l][col];
                     }
                 }
+                r[i] = acc;
             }
         }
         // Σ_i κ_{c,i} (w_c·Y_{m−i}) per series mesh, added as w_c times it.
-        for c in 0..nt {
-            let top = m.min(wk.kap_len[c] - 1);
+        let mut c = 0;
+        while c < nt {
             let mut conv = [0.0f64; S];
-            let kap = &wk.kap[c];
-            let p = &wk.p[c];
-            for i in 0..=top {
-                let kv = kap[i];
-                let pp = &p[m - i];
+            if c + 1 < nt {
+                // Two meshes at once (independent accumulators: twice the lanes per pass).
+                let mut conv2 = [0.0f64; S];
+                let top = m.min(wk.kap_len[c] - 1).min(wk.kap_len[c + 1] - 1);
+                let (ka, kb) = (&wk.kap[c], &wk.kap[c + 1]);
+                let (pa, pb) = (&wk.p[c], &wk.p[c + 1]);
+                for (((a, b), x), y) in ka[..=top]
+                    .iter()
+                    .zip(&kb[..=top])
+                    .zip(pa[m - top..=m].iter().rev())
+                    .zip(pb[m - top..=m].iter().rev())
+                {
+                    for col in 0..S {
+                        conv[col] += a * x[col];
+                        conv2[col] += b * y[col];
+                    }
+                }
+                // The longer series' remaining terms.
+                for (cc, acc) in [(c, &mut conv), (c + 1, &mut conv2)] {
+                    let t = m.min(wk.kap_len[cc] - 1);
+                    for i in top + 1..=t {
+                        let kv = wk.kap[cc][i];
+                        let pp = &wk.p[cc][m - i];
+                        for col in 0..S {
+                            acc[col] += kv * pp[col];
+                        }
+                    }
+                }
+                let (wa, wb) = (&wk.trig[c].w, &wk.trig[c + 1].w);
+                for i in 0..N {
+                    let (x, y) = (wa[i], wb[i]);
+                    for col in 0..S {
+                        r[i][col] += x * conv[col] + y * conv2[col];
+                    }
+                }
+                c += 2;
+                continue;
+            }
+            let top = m.min(wk.kap_len[c] - 1);
+            for (kv, pp) in wk.kap[c][..=top]
+                .iter()
+                .zip(wk.p[c][m - top..=m].iter().rev())
+            {
                 for col in 0..S {
                     conv[col] += kv * pp[col];
                 }
@@ -405,25 +453,25 @@ fn taylor_step<const N: usize, const S: usize>(
             let w = &wk.trig[c].w;
             for i in 0..N {
                 let wi = w[i];
-                if wi == 0.0 {
-                    continue;
-                }
                 for col in 0..S {
                     r[i][col] += wi * conv[col];
                 }
             }
+            c += 1;
         }
         let kf = k as f64;
-        let mut ay = 0.0f64;
+        // Per-column accumulators (independent adds).
+        let mut ayc = [0.0f64; S];
         for i in 0..N {
             for col in 0..S {
                 let v = r[i][col] * f;
                 r[i][col] = v;
                 sum[i][col] += v;
                 dsum[i][col] += kf * v;
-                ay += v.abs();
+                ayc[col] += v.abs();
             }
         }
+        let ay: f64 = ayc.iter().sum();
         for c in 0..nt {
             let w = wk.trig[c].w;
             wk.p[c][k] = project(&w, &r);
@@ -453,9 +501,6 @@ fn project<const N: usize, const S: usize>(w: &[f64; N], y: &[[f64; S]; N]) -> [
     let mut p = [0.0; S];
     for i in 0..N {
         let wi = w[i];
-        if wi == 0.0 {
-            continue;
-        }
         for col in 0..S {
             p[col] += wi * y[i][col];
         }

@@ -31,6 +31,7 @@
 
 mod damping;
 mod dense;
+mod eig_small;
 mod kernel;
 mod segments;
 pub mod system;
@@ -174,7 +175,7 @@ pub struct WorkEstimate {
 /// Estimate the work of a solve at `rpm` (no integration).
 pub fn estimate_work(sys: &FloquetSystem, rpm: f64, opts: &FloquetOptions) -> WorkEstimate {
     let period = sys.period(rpm);
-    let weff = kernel::omega_eff(sys, sys.lambda_max_shifted(), period);
+    let weff = kernel::omega_eff(sys, sys.lambda_max, period);
     let mut segments = 1.0;
     let mut trig = 0usize;
     let mut harms = 0usize;
@@ -319,6 +320,8 @@ pub struct FloquetWorkspace {
     x: Vec<Complex64>,
     y: Vec<Complex64>,
     dom: Vec<Complex64>,
+    /// ws.mu already holds the eigenvalues of ws.phi (the fixed-size QR of the kernel).
+    have_mu: bool,
     tmp: Vec<Complex64>,
     rtmp: Vec<f64>,
 }
@@ -345,6 +348,7 @@ fn run_sized<const N: usize, const S: usize>(
     period: f64,
     weff: f64,
     opts: &FloquetOptions,
+    fast_eig: bool,
     ws: &mut FloquetWorkspace,
 ) -> kernel::MonoStats {
     let fresh = !ws
@@ -359,7 +363,7 @@ fn run_sized<const N: usize, const S: usize>(
         .as_mut()
         .and_then(|k| k.downcast_mut::<kernel::Work<N, S>>())
         .expect("kernel work of this size");
-    kernel::monodromy::<N, S>(
+    let st = kernel::monodromy::<N, S>(
         sys,
         period,
         weff,
@@ -368,7 +372,20 @@ fn run_sized<const N: usize, const S: usize>(
         &ws.segs,
         wk,
         &mut ws.phi,
-    )
+    );
+    ws.have_mu = false;
+    if fast_eig && sys.n == N {
+        let mut a = [[0.0; S]; S];
+        for i in 0..S {
+            a[i].copy_from_slice(&ws.phi[i * S..(i + 1) * S]);
+        }
+        if let Some(mu) = eig_small::eigenvalues::<S>(&a) {
+            ws.mu.clear();
+            ws.mu.extend_from_slice(&mu);
+            ws.have_mu = true;
+        }
+    }
+    st
 }
 
 fn run_kernel(
@@ -376,21 +393,22 @@ fn run_kernel(
     period: f64,
     weff: f64,
     opts: &FloquetOptions,
+    fast_eig: bool,
     ws: &mut FloquetWorkspace,
 ) -> kernel::MonoStats {
     match kernel_dim(sys.n) {
-        1 => run_sized::<1, 2>(sys, period, weff, opts, ws),
-        2 => run_sized::<2, 4>(sys, period, weff, opts, ws),
-        3 => run_sized::<3, 6>(sys, period, weff, opts, ws),
-        4 => run_sized::<4, 8>(sys, period, weff, opts, ws),
-        5 => run_sized::<5, 10>(sys, period, weff, opts, ws),
-        6 => run_sized::<6, 12>(sys, period, weff, opts, ws),
-        7 => run_sized::<7, 14>(sys, period, weff, opts, ws),
-        8 => run_sized::<8, 16>(sys, period, weff, opts, ws),
-        12 => run_sized::<12, 24>(sys, period, weff, opts, ws),
-        16 => run_sized::<16, 32>(sys, period, weff, opts, ws),
-        24 => run_sized::<24, 48>(sys, period, weff, opts, ws),
-        _ => run_sized::<32, 64>(sys, period, weff, opts, ws),
+        1 => run_sized::<1, 2>(sys, period, weff, opts, fast_eig, ws),
+        2 => run_sized::<2, 4>(sys, period, weff, opts, fast_eig, ws),
+        3 => run_sized::<3, 6>(sys, period, weff, opts, fast_eig, ws),
+        4 => run_sized::<4, 8>(sys, period, weff, opts, fast_eig, ws),
+        5 => run_sized::<5, 10>(sys, period, weff, opts, fast_eig, ws),
+        6 => run_sized::<6, 12>(sys, period, weff, opts, fast_eig, ws),
+        7 => run_sized::<7, 14>(sys, period, weff, opts, fast_eig, ws),
+        8 => run_sized::<8, 16>(sys, period, weff, opts, fast_eig, ws),
+        12 => run_sized::<12, 24>(sys, period, weff, opts, fast_eig, ws),
+        16 => run_sized::<16, 32>(sys, period, weff, opts, fast_eig, ws),
+        24 => run_sized::<24, 48>(sys, period, weff, opts, fast_eig, ws),
+        _ => run_sized::<32, 64>(sys, period, weff, opts, fast_eig, ws),
     }
 }
 
@@ -446,6 +464,7 @@ fn monodromy_in(
     sys: &FloquetSystem,
     rpm: f64,
     opts: &FloquetOptions,
+    fast_eig: bool,
     ws: &mut FloquetWorkspace,
 ) -> Result<(f64, kernel::MonoStats), FloquetTrainError> {
     if opts.method == Method::Rk4 {
@@ -457,9 +476,9 @@ fn monodromy_in(
     }
     let w = check_work(sys, rpm, opts)?;
     let period = w.period;
-    let weff = kernel::omega_eff(sys, sys.lambda_max_shifted(), period);
+    let weff = kernel::omega_eff(sys, sys.lambda_max, period);
     ws.segs.build(sys, period);
-    let st = run_kernel(sys, period, weff, opts, ws);
+    let st = run_kernel(sys, period, weff, opts, fast_eig, ws);
     if ws.phi.iter().any(|v| !v.is_finite()) {
         return Err(FloquetTrainError::NonFinite {
             rpm,
@@ -476,7 +495,7 @@ pub fn monodromy(
     opts: &FloquetOptions,
     ws: &mut FloquetWorkspace,
 ) -> Result<TrainMonodromy, FloquetTrainError> {
-    let (period, st) = monodromy_in(sys, rpm, opts, ws)?;
+    let (period, st) = monodromy_in(sys, rpm, opts, false, ws)?;
     let m = 2 * sys.n;
     Ok(TrainMonodromy {
         phi_y: (0..m)
@@ -515,12 +534,15 @@ fn spectrum(
     tolerance: f64,
     ws: &mut FloquetWorkspace,
 ) -> Result<Spectrum, FloquetTrainError> {
-    if ws.eig.as_ref().is_none_or(|e| e.m_size() != m) {
-        ws.eig = Some(dense::EigenWork::new(m));
+    if !ws.have_mu {
+        if ws.eig.as_ref().is_none_or(|e| e.m_size() != m) {
+            ws.eig = Some(dense::EigenWork::new(m));
+        }
+        let eig = ws.eig.as_mut().expect("eigen work");
+        eig.eigenvalues(&ws.phi, &mut ws.mu)
+            .map_err(|message| FloquetTrainError::Eigen { n: m, message })?;
     }
-    let eig = ws.eig.as_mut().expect("eigen work");
-    eig.eigenvalues(&ws.phi, &mut ws.mu)
-        .map_err(|message| FloquetTrainError::Eigen { n: m, message })?;
+    ws.have_mu = false;
     ws.mu
         .sort_by(|a, b| b.norm().total_cmp(&a.norm()).then(b.im.total_cmp(&a.im)));
     let det_y = dense::det(&ws.phi, m, &mut ws.rtmp);
@@ -544,6 +566,7 @@ fn spectrum(
     let lu = ws.lu.as_mut().expect("lu");
     let mut dom_condition = 1.0;
     let tiny = f64::MIN_POSITIVE.sqrt() * fro.max(1.0);
+    // Hölder bound of each multiplier's cluster of k ≥ 2: (η ‖Φ‖^{k−1})^{1/k}.
     for i in 0..m {
         let mu = ws.mu[i];
         let k = ws
@@ -552,10 +575,19 @@ fn spectrum(
             .filter(|z| (*z - mu).norm() <= radius)
             .count()
             .max(2) as i32;
-        // Hölder bound of a cluster of k: (η ‖Φ‖^{k−1})^{1/k}.
-        let holder = (eta * fro.powi(k - 1)).powf(1.0 / f64::from(k));
-        if mu.norm() < NEGLIGIBLE_MODULUS * rho_y && i > 0 {
-            ws.delta[i] = holder;
+        ws.delta[i] = (eta * fro.powi(k - 1)).powf(1.0 / f64::from(k));
+    }
+    // The first-order bound κ(μ) η where it can matter: the dominant multiplier (its
+    // conjugate shares κ), and any other whose cluster bound could reach ρ_y + δ_0. A
+    // multiplier left at its cluster bound (an upper bound of δμ) only widens [ρ_lo, ρ_hi].
+    let mut hi0 = f64::INFINITY;
+    for i in 0..m {
+        let mu = ws.mu[i];
+        if i > 0 && (mu.norm() + ws.delta[i] <= hi0 || mu.norm() < NEGLIGIBLE_MODULUS * rho_y) {
+            continue;
+        }
+        if i == 1 && mu == ws.mu[0].conj() {
+            ws.delta[1] = ws.delta[0];
             continue;
         }
         // Right and left eigenvectors by two inverse iterations each.
@@ -573,12 +605,13 @@ fn spectrum(
         }
         let dot: Complex64 = ws.y.iter().zip(&ws.x).map(|(a, b)| a.conj() * b).sum();
         let kappa = 1.0 / dot.norm().max(f64::MIN_POSITIVE);
+        ws.delta[i] = (kappa * eta).min(ws.delta[i]);
         if i == 0 {
             dom_condition = kappa;
             ws.dom.clear();
             ws.dom.extend_from_slice(&ws.x);
+            hi0 = mu.norm() + ws.delta[0];
         }
-        ws.delta[i] = (kappa * eta).min(holder);
     }
     let mut hi: f64 = 0.0;
     let mut lo: f64 = 0.0;
@@ -671,7 +704,7 @@ pub fn point(
     opts: &FloquetOptions,
     ws: &mut FloquetWorkspace,
 ) -> Result<FloquetPoint, FloquetTrainError> {
-    let (period, st) = monodromy_in(sys, rpm, opts, ws)?;
+    let (period, st) = monodromy_in(sys, rpm, opts, true, ws)?;
     Ok(point_from(sys, period, &st, opts, ws)?.0)
 }
 
@@ -755,7 +788,7 @@ pub fn analyze_system(
     opts: &FloquetOptions,
 ) -> Result<TrainFloquetResult, FloquetTrainError> {
     let mut ws = FloquetWorkspace::default();
-    let (period, st) = monodromy_in(sys, rpm, opts, &mut ws)?;
+    let (period, st) = monodromy_in(sys, rpm, opts, false, &mut ws)?;
     let m = 2 * sys.n;
     let mono = TrainMonodromy {
         phi_y: (0..m)

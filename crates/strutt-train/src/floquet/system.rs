@@ -168,6 +168,9 @@ pub struct FloquetSystem {
     pub meshes: Vec<FloquetMesh>,
     /// Undamped modes at mean stiffness, ascending (free rotation left out).
     pub modes: Vec<ModeRef>,
+    /// [`FloquetSystem::lambda_max_shifted`], kept (speed-independent; updated by
+    /// [`FloquetSystem::set_mesh_shape`]).
+    pub lambda_max: f64,
 }
 
 impl FloquetSystem {
@@ -292,7 +295,7 @@ impl FloquetSystem {
                 }
             })
             .collect();
-        let sys = FloquetSystem {
+        let mut sys = FloquetSystem {
             bodies: nb,
             n,
             engaged: engaged.to_vec(),
@@ -304,8 +307,10 @@ impl FloquetSystem {
             c,
             meshes,
             modes,
+            lambda_max: 0.0,
         };
         sys.validate()?;
+        sys.lambda_max = sys.lambda_max_shifted();
         Ok(sys)
     }
 
@@ -424,6 +429,7 @@ impl FloquetSystem {
                 m.profile = MeshProfile::of(shape);
             }
         }
+        self.lambda_max = self.lambda_max_shifted();
     }
 }
 
