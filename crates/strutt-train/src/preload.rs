@@ -240,23 +240,59 @@ fn ratio_bounds(a: &Signal, b: &Signal) -> RatioBounds {
             out.never = Some(t);
         }
     };
-    for (p, node, delta) in a.subintervals_pub() {
-        let (la, lb) = (a.local(p, node), b.local(p, node));
-        let fa = |s: f64| la.eval(s);
-        let fb = |s: f64| lb.eval(s);
-        let (a0, b0) = (fa(0.0), fb(0.0));
+    // Pass 1: every node (exact values; the cheap part).
+    let subs = a.subintervals_pub();
+    let mut ends = Vec::with_capacity(subs.len());
+    for &(p, node, delta) in &subs {
+        let (a0, b0) = (a.eval(p, node, 0.0), b.eval(p, node, 0.0));
         let (a1, b1) = (a.eval(p, node + 1, 0.0), b.eval(p, node + 1, 0.0));
         take(&mut out, a.time(p, node, 0.0), a0[0], b0[0]);
         take(&mut out, a.time(p, node, delta), a1[0], b1[0]);
-        // Split at the zeros of b (one bracketed by sign, or a close pair by b').
+        ends.push((a0, b0, a1, b1));
+    }
+    // Pass 2: interior extrema of R, where they can beat the bounds found.
+    for (&(p, node, delta), (a0, b0, a1, b1)) in subs.iter().zip(ends) {
+        let (la, lb) = (a.local(p, node), b.local(p, node));
+        let fa = |s: f64| la.eval(s);
+        let fb = |s: f64| lb.eval(s);
+        // Zeros of b: a sign change, or a dip of |b| that may reach zero (|b| falling at
+        // the left end, rising at the right, and within one subinterval of slope of zero).
         let mut cuts = vec![0.0];
-        for s in critical_points(&fb, 0, delta, &b0, &b1, 0.0) {
-            if s > 0.0 && s < delta {
-                let av = fa(s)[0];
-                if av <= 0.0 && out.never.is_none() {
-                    out.never = Some(a.time(p, node, s));
+        let dip = b0[0] * b0[1] < 0.0
+            && b1[0] * b1[1] > 0.0
+            && b0[0].abs().min(b1[0].abs()) <= delta * b0[1].abs().max(b1[1].abs());
+        if b0[0] * b1[0] < 0.0 || dip {
+            for s in critical_points(&fb, 0, delta, &b0, &b1, 0.0) {
+                if s > 0.0 && s < delta {
+                    let av = fa(s)[0];
+                    if av <= 0.0 && out.never.is_none() {
+                        out.never = Some(a.time(p, node, s));
+                    }
+                    cuts.push(s);
                 }
-                cuts.push(s);
+            }
+        }
+        if cuts.len() == 1 && b0[0] * b1[0] > 0.0 {
+            // b keeps its sign: R = −a/b is smooth here. R' = −N/b², N = a' b − a b'. An
+            // interior extremum exceeds the ends by less than δ (|R'(0)| + |R'(δ)|) (twice
+            // the bound of a quadratic bump), so a subinterval that cannot beat the bound
+            // already found is skipped.
+            let r0 = -a0[0] / b0[0];
+            let r1 = -a1[0] / b1[0];
+            let d0 = (a0[1] * b0[0] - a0[0] * b0[1]) / (b0[0] * b0[0]);
+            let d1 = (a1[1] * b1[0] - a1[0] * b1[1]) / (b1[0] * b1[0]);
+            let (hmin, hmax) = hermite_range(r0, d0, r1, d1, delta);
+            // Slack over the cubic Hermite interpolant: its error is ≤ δ⁴ max|R⁗| / 384, far
+            // below a tenth of the slope change over a subinterval of ≤ 1 rad of the fastest
+            // frequency.
+            let slack = 0.1 * delta * (d0.abs() + d1.abs()) + 1e-12 * (r0.abs() + r1.abs());
+            let hopeless = if b0[0] > 0.0 {
+                out.lo.is_some_and(|(v, _)| hmax + slack < v)
+            } else {
+                out.hi.is_some_and(|(v, _)| hmin - slack > v)
+            };
+            if hopeless {
+                continue;
             }
         }
         cuts.push(delta);
@@ -287,6 +323,37 @@ fn ratio_bounds(a: &Signal, b: &Signal) -> RatioBounds {
         }
     }
     out
+}
+
+/// Range of the cubic Hermite interpolant of (y₀, y₀') at 0 and (y₁, y₁') at δ on [0, δ].
+fn hermite_range(y0: f64, d0: f64, y1: f64, d1: f64, delta: f64) -> (f64, f64) {
+    // p(x) = y0 + d0 x + c2 x² + c3 x³
+    let c2 = (3.0 * (y1 - y0) / delta - 2.0 * d0 - d1) / delta;
+    let c3 = (d0 + d1 - 2.0 * (y1 - y0) / delta) / (delta * delta);
+    let p = |x: f64| y0 + x * (d0 + x * (c2 + x * c3));
+    let (mut lo, mut hi) = (y0.min(y1), y0.max(y1));
+    // p'(x) = d0 + 2 c2 x + 3 c3 x²
+    let (qa, qb, qc) = (3.0 * c3, 2.0 * c2, d0);
+    let mut roots = [f64::NAN; 2];
+    if qa.abs() <= 1e-300 {
+        if qb != 0.0 {
+            roots[0] = -qc / qb;
+        }
+    } else {
+        let disc = qb * qb - 4.0 * qa * qc;
+        if disc >= 0.0 {
+            let sq = disc.sqrt();
+            roots = [(-qb - sq) / (2.0 * qa), (-qb + sq) / (2.0 * qa)];
+        }
+    }
+    for x in roots {
+        if x > 0.0 && x < delta {
+            let v = p(x);
+            lo = lo.min(v);
+            hi = hi.max(v);
+        }
+    }
+    (lo, hi)
 }
 
 /// The feasible pre-load interval at one speed (every mesh closed).

@@ -305,3 +305,38 @@ fn map_independent_of_thread_count() {
     assert_eq!(one, two);
     assert!(one.best.is_some());
 }
+
+/// The located P_lo against dense sampling: at P = P_lo every mesh force and deflection stays
+/// ≥ 0 at 2·10⁵ samples a period (to 1e-9 of the force scale), and the binding one comes
+/// within the sampling error of zero (the located bound is the exact touching pre-load).
+#[test]
+fn located_lower_bound_touches_zero() {
+    let train = robot_joint();
+    for rpm in [150.0, 480.0, 700.0, 760.0] {
+        let orbit =
+            strutt_train::preload::superposition(&train, rpm, &ForcedOptions::default()).unwrap();
+        let sp = strutt_train::preload::feasibility_of(&train, &orbit);
+        let Feasibility::Interval { lo: Some(lo), .. } = &sp.feasibility else {
+            panic!("{rpm}: {:?}", sp.feasibility)
+        };
+        let p = lo.value;
+        let n = 200_000;
+        for m in 0..2 {
+            for (q, crit) in [
+                (Quantity::MeshForce(m), Criterion::Force),
+                (Quantity::MeshDeflection(m), Criterion::Deflection),
+            ] {
+                let sig = orbit.signal(q, &[1.0, p]);
+                let scale = sig.extrema().max.abs();
+                let mut smin = f64::INFINITY;
+                for i in 0..n {
+                    smin = smin.min(sig.value(orbit.period_s * i as f64 / n as f64));
+                }
+                assert!(smin >= -1e-9 * scale, "{rpm} {q:?}: {smin} (scale {scale})");
+                if m == lo.mesh && crit == lo.criterion {
+                    assert!(smin <= 1e-5 * scale, "{rpm} {q:?} binding: min {smin}");
+                }
+            }
+        }
+    }
+}
