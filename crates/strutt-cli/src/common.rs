@@ -358,8 +358,22 @@ pub fn write_atomic_with(
     path: &Path,
     write: impl FnOnce(&mut std::fs::File) -> std::io::Result<()>,
 ) -> Result<(), CliError> {
-    strutt_io::write_atomic_with(path, true, write)
-        .map_err(|e| CliError::Io(format!("cannot write {}: {e}", path.display())))
+    strutt_io::write_atomic_with(path, true, write).map_err(|e| {
+        if e.kind() == std::io::ErrorKind::NotADirectory {
+            // The output directory the user gave cannot be one: bad input (exit 2), and
+            // nothing can have been written into it.
+            CliError::Input(format!("invalid output directory: {e}"))
+        } else {
+            CliError::Io(format!("cannot write {}: {e}", path.display()))
+        }
+    })
+}
+
+/// Refuse an output directory that cannot be one (an existing file, a device such as
+/// /dev/null, a dangling symbolic link, on the path), before any work: exit 2 naming `flag`.
+pub fn check_out_dir(dir: &Path, flag: &str) -> Result<(), CliError> {
+    strutt_io::check_dir(dir)
+        .map_err(|e| CliError::Input(format!("invalid `{flag}` = {}: {e}", dir.display())))
 }
 
 /// Serialize to pretty JSON (deterministic: shortest round-trip floats, fixed key order).

@@ -74,13 +74,18 @@ pub fn speed(case: &DriveCase, args: &CaseArgs) -> Result<(f64, f64), CliError> 
             )))
         }
     };
+    // Every speed within the drive's work bound (the case's own speed was checked when it
+    // loaded): refused naming the flag, exit 2.
     if let Some(r) = args.rpm {
         let r = pos("--rpm", r)?;
+        case.model.check_speed("--rpm", r, r)?;
         return Ok((r, s.omega_from_rpm(r)));
     }
     if let Some(w) = args.omega {
         let w = pos("--omega", w)?;
-        return Ok((s.rpm_from_omega(w), w));
+        let r = s.rpm_from_omega(w);
+        case.model.check_speed("--omega", w, r)?;
+        return Ok((r, w));
     }
     match case.model.pinion_speed_rpm {
         Some(r) => Ok((r, s.omega_from_rpm(r))),
@@ -88,6 +93,20 @@ pub fn speed(case: &DriveCase, args: &CaseArgs) -> Result<(f64, f64), CliError> 
             "missing speed: give `--rpm`, `--omega` or [drive] pinion_speed_rpm".into(),
         )),
     }
+}
+
+/// Refuse a list of pinion speeds (rpm) of which one is below the drive's lowest
+/// analysable speed or above its highest (the work bound of every drive solve), naming
+/// `field` (exit 2). Only the extremes need checking.
+pub fn check_speeds(model: &DriveModel, field: &str, rpms: &[f64]) -> Result<(), CliError> {
+    let lo = rpms.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = rpms.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    for r in [lo, hi] {
+        if r.is_finite() || rpms.iter().any(|v| !v.is_finite()) {
+            model.check_speed(field, r, r)?;
+        }
+    }
+    Ok(())
 }
 
 /// Provenance of a drive result.

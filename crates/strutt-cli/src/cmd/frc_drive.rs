@@ -44,6 +44,9 @@ pub fn run(
     no_charts: bool,
 ) -> Result<u8, CliError> {
     drive::reject_single_mesh_flags(args)?;
+    if let Some(o) = &out {
+        crate::common::check_out_dir(o, "--out")?;
+    }
     let mut model = dc.model.clone();
     drive::apply_overrides(&mut model, args.kappa, None)?;
     if !(rpm_min.is_finite() && rpm_min > 0.0 && rpm_max >= rpm_min && rpm_max.is_finite()) {
@@ -56,6 +59,8 @@ pub fn run(
             "invalid `--points` = {points}: must be in [1, 100000]"
         )));
     }
+    drive::check_speeds(&model, "--rpm-min", &[rpm_min])?;
+    drive::check_speeds(&model, "--rpm-max", &[rpm_max])?;
     let rpms = crate::cmd::preload::linspace(rpm_min, rpm_max, points);
     let opts = PeriodicOptions::sweep();
     crate::cmd::preload::check_work(&model, &rpms, &opts)?;

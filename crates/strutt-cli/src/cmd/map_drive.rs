@@ -123,8 +123,52 @@ pub struct DrivePrepared {
 }
 
 /// Resolve and validate a drive map (nothing computed, nothing written).
+/// The speed axis within the drive's work bound (see `drive::check_speeds`) over the whole
+/// map: with a worm-stiffness y axis at its stiffest value, where the fastest mode is
+/// fastest. `per_rpm` converts the axis values back for the message (1 for `--rpm`, the rpm
+/// of Ω = 1 for `--omega`).
+fn speed_bound(
+    model: &strutt_model::DriveModel,
+    y_kind: &DriveY,
+    y: &[f64],
+    flag: &str,
+    rpms: &[f64],
+    per_rpm: f64,
+) -> Result<(), CliError> {
+    let mut m = model.clone();
+    if matches!(y_kind, DriveY::WormStiffness) {
+        for &k in y {
+            if !(strutt_model::drive::WORM_STIFFNESS_RANGE.0
+                ..=strutt_model::drive::WORM_STIFFNESS_RANGE.1)
+                .contains(&k)
+            {
+                return Err(strutt_model::ModelError::range(
+                    "--worm-stiffness",
+                    k,
+                    format!(
+                        "in [{}, {}] N m/rad",
+                        strutt_model::fmt_value(strutt_model::drive::WORM_STIFFNESS_RANGE.0),
+                        strutt_model::fmt_value(strutt_model::drive::WORM_STIFFNESS_RANGE.1)
+                    ),
+                )
+                .into());
+            }
+        }
+        m.worm_stiffness = y.iter().copied().fold(m.worm_stiffness, f64::max);
+    }
+    let lo = rpms.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = rpms.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    for r in [lo, hi] {
+        m.check_speed(flag, r / per_rpm, r)?;
+    }
+    Ok(())
+}
+
 pub fn prepare(case: DriveCase, a: &DriveMapArgs) -> Result<DrivePrepared, CliError> {
     drive::reject_single_mesh_flags(&a.case_args)?;
+    if let Some(o) = &a.out {
+        crate::common::check_out_dir(o, "--out")?;
+    }
     if a.threads == Some(0) {
         return Err(CliError::Input(
             "invalid `--threads` = 0: must be ≥ 1".into(),
@@ -187,9 +231,22 @@ pub fn prepare(case: DriveCase, a: &DriveMapArgs) -> Result<DrivePrepared, CliEr
                     r.min, r.max, r.n
                 )));
             }
+            speed_bound(&model, &y_kind, &y, "--rpm", &v, 1.0)?;
             v.iter().map(|&x| scales.omega_from_rpm(x)).collect()
         }
-        (None, Some(w)) => axis_values(&w, "--omega", false)?,
+        (None, Some(w)) => {
+            let v = axis_values(&w, "--omega", false)?;
+            let rpms: Vec<f64> = v.iter().map(|&x| scales.rpm_from_omega(x)).collect();
+            speed_bound(
+                &model,
+                &y_kind,
+                &y,
+                "--omega",
+                &rpms,
+                scales.rpm_from_omega(1.0),
+            )?;
+            v
+        }
         (None, None) => {
             // Up to 1.2 × the primary tongue of the highest mode.
             let top = 2.4 * modes.last().map_or(1.0, |m| m.omega);

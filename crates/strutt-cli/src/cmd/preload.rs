@@ -179,6 +179,9 @@ pub fn run(args: Args) -> Result<u8, CliError> {
         ))
     })?;
     let rpms = speeds(&dc, args.rpm.as_deref())?;
+    if args.rpm.is_some() {
+        crate::cmd::drive::check_speeds(&dc.model, "--rpm", &rpms)?;
+    }
     let opts = PeriodicOptions::sweep();
     check_work(&dc.model, &rpms, &opts)?;
     let check = preload_check(&dc.model, &rpms, 1.0, &opts).map_err(map_err)?;

@@ -7,6 +7,9 @@ use strutt_report::ReportError;
 
 /// Run on a drive case.
 pub fn run(case: DriveCase, out: Option<PathBuf>, json: bool) -> Result<u8, CliError> {
+    if let Some(o) = &out {
+        crate::common::check_out_dir(o, "--out")?;
+    }
     let report = strutt_report::drive::build_drive(&case).map_err(|e| match e {
         ReportError::Input(m) => CliError::Input(m),
         ReportError::Numerical(m) => CliError::Numerical(m),

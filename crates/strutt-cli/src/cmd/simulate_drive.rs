@@ -70,6 +70,9 @@ pub fn run_drive(
     json: bool,
 ) -> Result<u8, CliError> {
     drive::reject_single_mesh_flags(args)?;
+    if let Some(o) = &out {
+        crate::common::check_out_dir(o, "--out")?;
+    }
     let mut model = dc.model.clone();
     drive::apply_overrides(&mut model, args.kappa, None)?;
     let (rpm, _) = drive::speed(&dc, args)?;

@@ -81,6 +81,9 @@ pub fn run(
     json: bool,
     no_plots: bool,
 ) -> Result<u8, CliError> {
+    if let Some(o) = &out {
+        crate::common::check_out_dir(o, "--out")?;
+    }
     let (a, b, n) = rpm;
     if !(a.is_finite() && b.is_finite() && a > 0.0 && b >= a && (1..=100_000).contains(&n)) {
         return Err(CliError::Input(format!(
@@ -99,6 +102,8 @@ pub fn run(
             "invalid `--record-periods` (1..=100000) or `--transient-periods` (≤ 1000000)".into(),
         ));
     }
+    crate::cmd::drive::check_speeds(&dc.model, "--rpm-min", &[a])?;
+    crate::cmd::drive::check_speeds(&dc.model, "--rpm-max", &[b])?;
     let rpms = crate::cmd::preload::linspace(a, b, n);
     // Work estimate before starting: RK4 steps of both sweeps.
     let lin = strutt_sim::drive_forced::DriveLinear::new(&dc.model, 1.0).map_err(map_err)?;
