@@ -91,8 +91,175 @@ pub fn check_study_work(
     Ok(())
 }
 
-/// |x| beyond this counts as divergence (unbounded growth in a parametric resonance).
+/// |x| beyond this counts as divergence whatever the parameters (unbounded growth in a
+/// parametric resonance; the backstop for ζ = 0, where [`divergence_bound`] has no bound).
 pub const DIVERGENCE_LIMIT: f64 = 1e100;
+/// A bounded steady state deviates from the static state by at most the forced-resonance
+/// amplification 1/(2ζ) of the reference scale ([`reference_scale`]) times a parametric or
+/// impact amplification; this factor leaves 10⁶ for the latter, so a deviation beyond
+/// `DIVERGENCE_FACTOR` · S / min(1, 2ζ) is growth without bound.
+pub const DIVERGENCE_FACTOR: f64 = 1e6;
+/// Fewest recorded periods for the sustained-growth test.
+pub const GROWTH_TEST_MIN_PERIODS: usize = 8;
+/// The sustained-growth test needs the peak deviation to grow by at least this factor over
+/// the record (a bounded transient still creeping towards its attractor after the transient
+/// periods grows by far less, and its increments shrink).
+pub const GROWTH_TEST_MIN_RATIO: f64 = 2.0;
+/// ... and its increments to accelerate: the mean increment over the last quarter of the
+/// record at least this factor times that over the first. Geometric growth g per period that
+/// doubles over the record accelerates by ≥ 2^{3/4} ≈ 1.68; linear growth (an undamped
+/// resonance) or a saturating approach does not accelerate.
+pub const GROWTH_TEST_MIN_ACCELERATION: f64 = 1.5;
+
+/// The scale S of a bounded motion: 1 + b + |F̄| + Σ η_n (1 + n²Ω²) (unit mean stiffness:
+/// the static deflection, the backlash, and the quasi-static and inertial STE responses).
+pub fn reference_scale(params: &Params) -> f64 {
+    let w2 = params.omega * params.omega;
+    1.0 + params.backlash
+        + params.fbar.abs()
+        + params
+            .ste
+            .iter()
+            .map(|h| h.amplitude.abs() * (1.0 + (h.order * h.order) as f64 * w2))
+            .sum::<f64>()
+}
+
+/// The deviation max(|x − x_s|, |x'|) from the static state beyond which a run has
+/// diverged: `DIVERGENCE_FACTOR` · S / min(1, 2ζ), capped at [`DIVERGENCE_LIMIT`] (which is
+/// all there is for ζ = 0).
+pub fn divergence_bound(params: &Params) -> f64 {
+    let amplification = 1.0 / (2.0 * params.zeta).min(1.0);
+    (DIVERGENCE_FACTOR * reference_scale(params) * amplification).min(DIVERGENCE_LIMIT)
+}
+
+/// Why a run was declared diverged.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DivergenceCriterion {
+    /// The state became non-finite.
+    NonFinite,
+    /// The deviation from the static state exceeded [`divergence_bound`].
+    ExceededBound,
+    /// Not periodic, and the peak deviation rose in every recorded period, by at least
+    /// [`GROWTH_TEST_MIN_RATIO`] over the record, with increments accelerating by at least
+    /// [`GROWTH_TEST_MIN_ACCELERATION`] (geometric growth, not a linear or saturating one).
+    SustainedGrowth,
+}
+
+/// The evidence of a diverged run.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Divergence {
+    /// The criterion that held.
+    pub criterion: DivergenceCriterion,
+    /// Excitation periods run when it held.
+    pub periods: usize,
+    /// The largest finite peak deviation max(|x − x_s|, |x'|) of one period.
+    pub peak_deviation: f64,
+    /// The bound of a bounded motion at these parameters ([`divergence_bound`]).
+    pub bound: f64,
+    /// Growth factor per period of the peak deviation over the last periods run (absent
+    /// with fewer than two finite periods).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub growth_per_period: Option<f64>,
+}
+
+/// Periods over which `growth_per_period` is measured.
+const GROWTH_WINDOW: usize = 16;
+
+/// Per-period peak deviations of a run, and the divergence tests on them.
+struct GrowthMonitor {
+    xs: f64,
+    bound: f64,
+    peaks: Vec<f64>,
+}
+
+impl GrowthMonitor {
+    fn new(params: &Params) -> Self {
+        GrowthMonitor {
+            xs: static_state(params)[0],
+            bound: divergence_bound(params),
+            peaks: Vec::new(),
+        }
+    }
+
+    /// Peak deviation of one period's extent.
+    fn peak(&self, e: &Extent) -> f64 {
+        (e.hi[0] - self.xs)
+            .abs()
+            .max((e.lo[0] - self.xs).abs())
+            .max(e.hi[1].abs())
+            .max(e.lo[1].abs())
+    }
+
+    fn evidence(&self, criterion: DivergenceCriterion) -> Divergence {
+        let finite: Vec<f64> = self
+            .peaks
+            .iter()
+            .copied()
+            .filter(|v| v.is_finite())
+            .collect();
+        let growth_per_period = (finite.len() >= 2).then(|| {
+            let k = (finite.len() - 1).min(GROWTH_WINDOW);
+            let (a, b) = (finite[finite.len() - 1 - k], finite[finite.len() - 1]);
+            (b / a).powf(1.0 / k as f64)
+        });
+        Divergence {
+            criterion,
+            periods: self.peaks.len(),
+            peak_deviation: finite.iter().fold(0.0f64, |m, &v| m.max(v)),
+            bound: self.bound,
+            growth_per_period: growth_per_period.filter(|g| g.is_finite()),
+        }
+    }
+
+    /// Record one period (its extent and end state); `Some` when the run has diverged.
+    fn period(&mut self, e: &Extent, y: &[f64; 2]) -> Option<Divergence> {
+        let p = self.peak(e);
+        self.peaks.push(p);
+        if !(p.is_finite() && y[0].is_finite() && y[1].is_finite()) {
+            Some(self.evidence(DivergenceCriterion::NonFinite))
+        } else if p > self.bound || y[0].abs() > DIVERGENCE_LIMIT {
+            Some(self.evidence(DivergenceCriterion::ExceededBound))
+        } else {
+            None
+        }
+    }
+
+    /// The sustained-growth test on the last `record` periods.
+    fn sustained_growth(&self, record: usize) -> Option<Divergence> {
+        if record < GROWTH_TEST_MIN_PERIODS || self.peaks.len() < record {
+            return None;
+        }
+        let p = &self.peaks[self.peaks.len() - record..];
+        let rising = p.windows(2).all(|w| w[1] > w[0]);
+        let q = record / 4;
+        let first_inc = (p[q] - p[0]) / q as f64;
+        let last_inc = (p[record - 1] - p[record - 1 - q]) / q as f64;
+        (rising
+            && p[record - 1] >= GROWTH_TEST_MIN_RATIO * p[0]
+            && last_inc >= GROWTH_TEST_MIN_ACCELERATION * first_inc)
+            .then(|| self.evidence(DivergenceCriterion::SustainedGrowth))
+    }
+}
+
+fn is_nan(v: &f64) -> bool {
+    v.is_nan()
+}
+
+fn nan() -> f64 {
+    f64::NAN
+}
+
+/// A periodicity without a finite residual (a diverged run, or too few recorded points).
+fn periodicity_undefined(p: &Periodicity) -> bool {
+    !p.residual().is_finite()
+}
+
+fn undefined_periodicity() -> Periodicity {
+    Periodicity::NotPeriodic {
+        residual: f64::INFINITY,
+    }
+}
 
 /// Errors of the time-domain studies (invalid options; the message names the field).
 #[derive(Debug, thiserror::Error, Clone, PartialEq)]
@@ -233,7 +400,9 @@ pub enum PointOutcome {
     /// The criterion did not hold within `transient_periods` (chaos, quasi-periodicity or a
     /// slow transient); the record is taken anyway.
     NotSettled,
-    /// The state became non-finite or |x| > [`DIVERGENCE_LIMIT`] (unbounded growth).
+    /// The state grew without bound (non-finite, beyond [`divergence_bound`], or sustained
+    /// growth over the record with no period): no steady state, no amplitude; the point's
+    /// `divergence` holds the evidence.
     Diverged,
 }
 
@@ -248,20 +417,35 @@ pub struct SteadyState {
     pub transient_periods: usize,
     /// Periods recorded.
     pub record_periods: usize,
-    /// max x over the record.
+    /// max x over the record (NaN, absent from JSON, for a diverged point).
+    #[serde(default = "nan", skip_serializing_if = "is_nan")]
     pub max: f64,
-    /// min x over the record.
+    /// min x over the record (NaN, absent from JSON, for a diverged point).
+    #[serde(default = "nan", skip_serializing_if = "is_nan")]
     pub min: f64,
-    /// Mean of x over the record.
+    /// Mean of x over the record (NaN, absent from JSON, for a diverged point).
+    #[serde(default = "nan", skip_serializing_if = "is_nan")]
     pub mean: f64,
-    /// RMS of x about its mean over the record.
+    /// RMS of x about its mean over the record (NaN, absent from JSON, for a diverged point).
+    #[serde(default = "nan", skip_serializing_if = "is_nan")]
     pub rms: f64,
-    /// Half peak-to-peak (max − min)/2.
+    /// Half peak-to-peak (max − min)/2 (NaN, absent from JSON, for a diverged point: a
+    /// growing response has no steady amplitude).
+    #[serde(default = "nan", skip_serializing_if = "is_nan")]
     pub amplitude: f64,
-    /// Peak-to-peak of x' over the record.
+    /// Peak-to-peak of x' over the record (NaN, absent from JSON, for a diverged point).
+    #[serde(default = "nan", skip_serializing_if = "is_nan")]
     pub velocity_peak_to_peak: f64,
-    /// Period of the recorded motion.
+    /// Period of the recorded motion (absent from JSON when undefined: a diverged point, or
+    /// too few recorded periods to test).
+    #[serde(
+        default = "undefined_periodicity",
+        skip_serializing_if = "periodicity_undefined"
+    )]
     pub periodicity: Periodicity,
+    /// The evidence of divergence (diverged points only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub divergence: Option<Divergence>,
     /// Mesh-force statistics F / (k_m l_c) over the recorded steps (`strutt_model::view`);
     /// absent when nothing was recorded (a diverged point).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -289,10 +473,6 @@ fn add(a: &mut StepStats, b: StepStats) {
     a.steps += b.steps;
     a.rhs_evals += b.rhs_evals;
     a.crossings += b.crossings;
-}
-
-fn diverged(y: &[f64; 2]) -> bool {
-    !(y[0].is_finite() && y[1].is_finite() && y[0].abs() < DIVERGENCE_LIMIT)
 }
 
 /// Extremes of x and x' over one period.
@@ -428,6 +608,11 @@ pub fn steady_state(params: &Params, y0: [f64; 2], opts: &PointOptions) -> Stead
     } else {
         PointOutcome::Settled
     };
+    let mut growth = GrowthMonitor::new(params);
+    let mut divergence: Option<Divergence> = None;
+    // The whole run's extent (finite periods only) and its last finite state.
+    let mut run_ext = Extent::EMPTY;
+    let mut last_finite = y0;
     let mut transient = 0;
     let mut points_buf: Vec<[f64; 2]> = Vec::with_capacity(window + 1);
     // Transient.
@@ -436,10 +621,12 @@ pub fn steady_state(params: &Params, y0: [f64; 2], opts: &PointOptions) -> Stead
         let st = rk.integrate(&sys, 0.0, &mut y, m, |_, _, yk| ext.push(yk));
         add(&mut work, st);
         transient += 1;
-        if diverged(&y) {
-            outcome = PointOutcome::Diverged;
+        if let Some(d) = growth.period(&ext, &y) {
+            divergence = Some(d);
             break;
         }
+        run_ext.merge(&ext);
+        last_finite = y;
         if !opts.early_exit {
             continue;
         }
@@ -464,20 +651,21 @@ pub fn steady_state(params: &Params, y0: [f64; 2], opts: &PointOptions) -> Stead
     }
     // Record.
     let mut poincare = Vec::with_capacity(opts.record_periods + 1);
-    poincare.push(y);
-    let mut ext = Extent::EMPTY;
-    ext.push(&y);
-    let (mut sum, mut sum2, mut count) = (0.0f64, 0.0f64, 0usize);
     let mut recorded = 0;
-    let (mut fmin, mut fmax, mut fsum, mut fsep) =
-        (f64::INFINITY, f64::NEG_INFINITY, 0.0f64, 0usize);
-    let dead = params.backlash_fn();
-    if outcome != PointOutcome::Diverged {
+    if divergence.is_none() {
+        poincare.push(y);
+        let mut ext = Extent::EMPTY;
+        ext.push(&y);
+        let (mut sum, mut sum2, mut count) = (0.0f64, 0.0f64, 0usize);
+        let (mut fmin, mut fmax, mut fsum, mut fsep) =
+            (f64::INFINITY, f64::NEG_INFINITY, 0.0f64, 0usize);
+        let dead = params.backlash_fn();
         let x_ref = y[0];
         for _ in 0..opts.record_periods {
+            let mut pe = Extent::EMPTY;
             let st = rk.integrate(&sys, 0.0, &mut y, m, |k, t, yk| {
                 if k > 0 {
-                    ext.push(yk);
+                    pe.push(yk);
                     let d = yk[0] - x_ref;
                     sum += d;
                     sum2 += d * d;
@@ -493,70 +681,78 @@ pub fn steady_state(params: &Params, y0: [f64; 2], opts: &PointOptions) -> Stead
             });
             add(&mut work, st);
             recorded += 1;
-            poincare.push(y);
-            if diverged(&y) {
-                outcome = PointOutcome::Diverged;
+            if let Some(d) = growth.period(&pe, &y) {
+                divergence = Some(d);
                 break;
             }
+            ext.merge(&pe);
+            run_ext.merge(&pe);
+            last_finite = y;
+            poincare.push(y);
         }
-        // Shifted sums (about the first sample) keep the variance free of cancellation.
-        let n = count.max(1) as f64;
-        let mean_d = sum / n;
-        let var = (sum2 / n - mean_d * mean_d).max(0.0);
-        let contact = contact_state(b, ext.lo[0]);
-        let periodicity = if outcome == PointOutcome::Diverged {
-            Periodicity::NotPeriodic {
-                residual: f64::INFINITY,
+        if divergence.is_none() {
+            let periodicity = detect_period(&poincare, ext.scale(), &opts.periodicity);
+            // Growth without bound that has not yet reached the bound: no period, and the
+            // peak deviation rising period after period, geometrically.
+            if periodicity.period().is_none() {
+                divergence = growth.sustained_growth(recorded);
             }
-        } else {
-            detect_period(&poincare, ext.scale(), &opts.periodicity)
-        };
-        return SteadyState {
-            omega: params.omega,
-            outcome,
-            transient_periods: transient,
-            record_periods: recorded,
-            max: ext.hi[0],
-            min: ext.lo[0],
-            mean: x_ref + mean_d,
-            rms: var.sqrt(),
-            amplitude: 0.5 * (ext.hi[0] - ext.lo[0]),
-            velocity_peak_to_peak: ext.hi[1] - ext.lo[1],
-            periodicity,
-            force: (count > 0 && outcome != PointOutcome::Diverged).then(|| {
-                strutt_model::ForceStats {
-                    min: fmin,
-                    mean: fsum / count as f64,
-                    max: fmax,
-                    separation_fraction: fsep as f64 / count as f64,
-                    samples: count,
-                }
-            }),
-            contact,
-            poincare,
-            end_state: y,
-            steps_per_period: m,
-            work: work.into(),
-        };
+            if divergence.is_none() {
+                // Shifted sums (about the first sample) keep the variance free of
+                // cancellation.
+                let n = count.max(1) as f64;
+                let mean_d = sum / n;
+                let var = (sum2 / n - mean_d * mean_d).max(0.0);
+                return SteadyState {
+                    omega: params.omega,
+                    outcome,
+                    transient_periods: transient,
+                    record_periods: recorded,
+                    max: ext.hi[0],
+                    min: ext.lo[0],
+                    mean: x_ref + mean_d,
+                    rms: var.sqrt(),
+                    amplitude: 0.5 * (ext.hi[0] - ext.lo[0]),
+                    velocity_peak_to_peak: ext.hi[1] - ext.lo[1],
+                    periodicity,
+                    divergence: None,
+                    force: (count > 0).then(|| strutt_model::ForceStats {
+                        min: fmin,
+                        mean: fsum / count as f64,
+                        max: fmax,
+                        separation_fraction: fsep as f64 / count as f64,
+                        samples: count,
+                    }),
+                    contact: contact_state(b, ext.lo[0]),
+                    poincare,
+                    end_state: y,
+                    steps_per_period: m,
+                    work: work.into(),
+                };
+            }
+        }
     }
+    // Diverged: no steady state. The contact state is that of the motion run (a growing
+    // oscillation about the static state reaches the back flank once it exceeds 2b); the
+    // Poincaré points and the end state are the finite ones.
+    poincare.retain(|p| p[0].is_finite() && p[1].is_finite());
     SteadyState {
         omega: params.omega,
-        outcome,
+        outcome: PointOutcome::Diverged,
         transient_periods: transient,
-        record_periods: 0,
+        record_periods: recorded,
         max: f64::NAN,
         min: f64::NAN,
         mean: f64::NAN,
         rms: f64::NAN,
         amplitude: f64::NAN,
         velocity_peak_to_peak: f64::NAN,
-        periodicity: Periodicity::NotPeriodic {
-            residual: f64::INFINITY,
-        },
+        periodicity: undefined_periodicity(),
+        divergence,
         force: None,
-        contact: ContactState::NoImpact,
-        poincare: vec![],
-        end_state: y,
+        contact: contact_state(b, run_ext.lo[0].min(y0[0])),
+        poincare,
+        end_state: last_finite,
         steps_per_period: m,
         work: work.into(),
     }

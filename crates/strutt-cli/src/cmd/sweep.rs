@@ -78,6 +78,18 @@ pub fn subtitle(p: &Params) -> String {
 /// (both sweeps on one frequency-response chart, over the harmonic-balance curve, solid
 /// stable / dashed unstable, folds marked).
 ///
+/// Divergence: a point whose response grows without bound has no steady amplitude. It is
+/// labelled "diverged" (outcome `diverged`, no amplitude, min, max, mean, RMS or period in
+/// JSON or CSV, `divergence` with the evidence: criterion, periods run, peak deviation from
+/// the static state, the bound, growth per period) when the state becomes non-finite, when
+/// its deviation from the static state exceeds 10⁶ · S / min(1, 2ζ) (S = 1 + b + |F̄| +
+/// Σ η_n (1 + n²Ω²), the scale of a bounded motion), or when the record has no period and
+/// its peak deviation rises in every recorded period, at least ×2 over the record, with
+/// increments accelerating ×1.5 from the first to the last quarter (geometric growth). The
+/// next point then starts from the static state again. Slower (or linear) growth is
+/// reported as not settled (period "-"). Exit code: 1 when any point diverged (the settling
+/// check failed there; the results are written, the diverged Ω listed), else 0.
+///
 /// [drive] cases (whole drive): up and down sweeps over --points pinion speeds from
 /// --rpm-min to --rpm-max (default [margin] rpm_range) of the nonlinear drive (one-sided
 /// contact at both meshes, backlash 2b; classic RK4, contact changes located). Each speed
@@ -152,6 +164,8 @@ struct Output<'a> {
     #[serde(flatten)]
     provenance: Provenance<'a>,
     sweep: &'a SweepResult,
+    /// The harmonic-balance curve (absent with `--no-hb`, or when it could not be traced).
+    #[serde(skip_serializing_if = "Option::is_none")]
     hb_curve: Option<&'a strutt_hb::Frc>,
     /// Each sweep point in physical units (case with gear data and a length scale).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -238,16 +252,18 @@ fn sweep_csv(res: &SweepResult, scales: Option<&strutt_model::Scales>) -> String
             let f = |g: fn(&strutt_model::ForceStats) -> f64| {
                 p.force.as_ref().map_or_else(String::new, |fs| n(g(fs)))
             };
+            // A diverged point has no steady values: empty cells.
+            let v = |x: f64| if x.is_nan() { String::new() } else { n(x) };
             let mut row = vec![
                 dir.to_string(),
                 n(p.omega),
                 outcome.into(),
                 p.period().map_or_else(|| "none".into(), |k| k.to_string()),
-                n(p.amplitude),
-                n(p.max),
-                n(p.min),
-                n(p.mean),
-                n(p.rms),
+                v(p.amplitude),
+                v(p.max),
+                v(p.min),
+                v(p.mean),
+                v(p.rms),
                 serde_json::to_value(p.contact)
                     .ok()
                     .and_then(|v| v.as_str().map(str::to_string))
@@ -470,6 +486,14 @@ pub fn run(args: Args) -> Result<u8, CliError> {
         strutt_plot::save(c, &out.join("sweep"), w, h)
             .map_err(|e| CliError::Io(format!("chart sweep: {e}")))?;
     }
+    let diverged_of = |br: &strutt_sim::sweep::SweepBranch| -> Vec<f64> {
+        br.points
+            .iter()
+            .filter(|p| p.outcome == strutt_sim::sweep::PointOutcome::Diverged)
+            .map(|p| p.omega)
+            .collect()
+    };
+    let (diverged_up, diverged_down) = (diverged_of(&res.up), diverged_of(&res.down));
     if args.json {
         #[derive(Serialize)]
         struct Summary<'a> {
@@ -477,6 +501,9 @@ pub fn run(args: Args) -> Result<u8, CliError> {
             provenance: Provenance<'a>,
             jumps_up: &'a [strutt_sim::sweep::Jump],
             jumps_down: &'a [strutt_sim::sweep::Jump],
+            /// Ω of the diverged points, per direction (no steady state there).
+            diverged_up: Vec<f64>,
+            diverged_down: Vec<f64>,
             work: strutt_sim::simulate::WorkCounts,
         }
         print!(
@@ -485,10 +512,12 @@ pub fn run(args: Args) -> Result<u8, CliError> {
                 provenance: Provenance::of(&case, &ca),
                 jumps_up: &res.up.jumps,
                 jumps_down: &res.down.jumps,
+                diverged_up: diverged_up.clone(),
+                diverged_down: diverged_down.clone(),
                 work: res.work,
             })?
         );
-        return Ok(0);
+        return Ok(diverged_exit(&diverged_up, &diverged_down));
     }
     println!(
         "case: {}   {}   Ω = {}:{}:{}",
@@ -511,13 +540,21 @@ pub fn run(args: Args) -> Result<u8, CliError> {
         let per = |s: &strutt_sim::sweep::SteadyState| {
             s.period().map_or("-".to_string(), |k| k.to_string())
         };
+        // A diverged point has no amplitude.
+        let amp = |s: &strutt_sim::sweep::SteadyState| {
+            if s.outcome == strutt_sim::sweep::PointOutcome::Diverged {
+                "diverged".to_string()
+            } else {
+                format!("{:.5}", s.amplitude)
+            }
+        };
         println!(
-            "{:>9.5} | {:>10.5} {:>6} {:>13} | {:>10.5} {:>6} {:>13}",
+            "{:>9.5} | {:>10} {:>6} {:>13} | {:>10} {:>6} {:>13}",
             u.omega,
-            u.amplitude,
+            amp(u),
             per(u),
             crate::common::name_of(&u.contact),
-            d.amplitude,
+            amp(d),
             per(d),
             crate::common::name_of(&d.contact)
         );
@@ -544,5 +581,31 @@ pub fn run(args: Args) -> Result<u8, CliError> {
         res.work.crossings,
         out.display()
     );
-    Ok(0)
+    Ok(diverged_exit(&diverged_up, &diverged_down))
+}
+
+/// Exit 1 with a message naming the diverged Ω when any point diverged (its settling check
+/// failed: no steady state exists there), else 0.
+fn diverged_exit(up: &[f64], down: &[f64]) -> u8 {
+    if up.is_empty() && down.is_empty() {
+        return 0;
+    }
+    let list = |w: &[f64]| {
+        if w.is_empty() {
+            "none".to_string()
+        } else {
+            w.iter()
+                .map(|&x| strutt_model::view::sig4(x))
+                .collect::<Vec<_>>()
+                .join(", ")
+        }
+    };
+    eprintln!(
+        "check failed: {} sweep points diverged (the response grows without bound: no steady \
+         amplitude) — up at Ω = {}; down at Ω = {}",
+        up.len() + down.len(),
+        list(up),
+        list(down)
+    );
+    1
 }

@@ -7,6 +7,9 @@ use serde::{Deserialize, Deserializer, Serialize};
 /// Most points on one axis (a grid of more is refused before any work; each command also
 /// caps its total work and memory).
 pub const MAX_AXIS_POINTS: usize = 1_000_000;
+/// The step of an axis must exceed this many units of rounding (ε · magnitude) for its
+/// values to be distinct in f64 (with a margin over the half-ulp rounding of each value).
+pub const AXIS_RESOLUTION_ULPS: f64 = 8.0;
 
 /// An inclusive grid axis `min:max:n` (n points, endpoints included). In TOML either the
 /// string `"0.2:4:200"` or a table `{ min = 0.2, max = 4, n = 200 }`.
@@ -39,7 +42,30 @@ impl Axis {
             .trim()
             .parse()
             .map_err(|_| format!("`{s}`: N `{}` is not a positive integer", parts[2]))?;
-        Ok(Axis { min, max, n })
+        let axis = Axis { min, max, n };
+        axis.check_distinct()?;
+        Ok(axis)
+    }
+    /// Every grid value distinct in f64: with n > 1 points over an increasing finite range,
+    /// the step (max − min)/(n − 1) must exceed [`AXIS_RESOLUTION_ULPS`] units of rounding at
+    /// the axis' magnitude (each value min + i·step is rounded by at most half an ulp, so
+    /// neighbours cannot coincide). `Err` holds the requirement in words. Other defects
+    /// (non-finite ends, a decreasing range, n = 0) are left to [`Axis::validate`].
+    pub fn check_distinct(&self) -> Result<(), String> {
+        if self.n < 2 || !(self.min.is_finite() && self.max.is_finite()) || self.min >= self.max {
+            return Ok(());
+        }
+        let step = (self.max - self.min) / (self.n - 1) as f64;
+        let scale = self.min.abs().max(self.max.abs());
+        if step.is_nan() || step <= AXIS_RESOLUTION_ULPS * f64::EPSILON * scale {
+            return Err(format!(
+                "the N = {} values must be distinct in f64: step {step:.3e} ≤ {:.3e} (8 ε × \
+                 {scale:.3e}); widen MIN:MAX or use fewer points",
+                self.n,
+                AXIS_RESOLUTION_ULPS * f64::EPSILON * scale
+            ));
+        }
+        Ok(())
     }
     /// Validate: finite, n ≥ 1, min < max when n > 1 (min = max when n = 1).
     pub fn validate(&self, field: &str) -> Result<(), ModelError> {
@@ -74,17 +100,12 @@ impl Axis {
             });
         }
         // Distinct values: the spacing must be resolvable in f64 at these magnitudes.
-        if self.n > 1 {
-            let step = (self.max - self.min) / (self.n - 1) as f64;
-            let scale = self.min.abs().max(self.max.abs());
-            if step.is_nan() || step <= 8.0 * f64::EPSILON * scale {
-                return Err(ModelError::OutOfRange {
-                    field: format!("{field}.n"),
-                    value: format!("{}:{}:{}", self.min, self.max, self.n),
-                    allowed: "few enough points that every grid value is distinct in f64".into(),
-                });
-            }
-        }
+        self.check_distinct()
+            .map_err(|allowed| ModelError::OutOfRange {
+                field: field.into(),
+                value: format!("{}:{}:{}", self.min, self.max, self.n),
+                allowed,
+            })?;
         Ok(())
     }
     /// The i-th value, `min + i (max − min) / (n − 1)`, exact at both ends.
@@ -130,11 +151,15 @@ impl<'de> Deserialize<'de> for Axis {
             serde::de::Error::custom("expected a grid axis: \"MIN:MAX:N\" or { min, max, n }")
         })? {
             Raw::S(s) => Axis::parse(&s).map_err(serde::de::Error::custom),
-            Raw::T(t) => Ok(Axis {
-                min: t.min,
-                max: t.max,
-                n: t.n,
-            }),
+            Raw::T(t) => {
+                let axis = Axis {
+                    min: t.min,
+                    max: t.max,
+                    n: t.n,
+                };
+                axis.check_distinct().map_err(serde::de::Error::custom)?;
+                Ok(axis)
+            }
         }
     }
 }
@@ -668,6 +693,40 @@ mod tests {
             .validate("m")
             .is_err()
         );
+    }
+
+    #[test]
+    fn axis_values_must_be_distinct_in_f64() {
+        // 10 points over 0.2 … 0.2 + 1e-16 (≈ 4 ulp): repeated values, refused by the parser
+        // (string and table forms) and by `validate`; every accepted axis has strictly
+        // increasing values (checked over the values themselves, the independent test).
+        let e = Axis::parse("0.2:0.2000000000000001:10").unwrap_err();
+        assert!(e.contains("distinct"), "{e}");
+        let t: Result<Axis, _> = toml::from_str::<std::collections::BTreeMap<String, Axis>>(
+            "a = { min = 0.2, max = 0.2000000000000001, n = 10 }",
+        )
+        .map(|m| m["a"]);
+        assert!(t.unwrap_err().to_string().contains("distinct"));
+        for s in ["0.2:0.2000001:10", "0.2:4:1000000", "1e-3:1e-3:1", "-1:1:3"] {
+            let a = Axis::parse(s).unwrap();
+            a.validate("m").unwrap();
+            let v = a.values();
+            assert!(v.windows(2).all(|w| w[1] > w[0]), "{s}");
+        }
+        // At the resolution limit: a step just above 8 ε·scale is accepted and distinct,
+        // one just below refused.
+        let scale = 1.0;
+        for (k, ok) in [(9.0, true), (7.0, false)] {
+            let a = Axis {
+                min: scale,
+                max: scale + 10.0 * k * f64::EPSILON * scale,
+                n: 11,
+            };
+            assert_eq!(a.check_distinct().is_ok(), ok, "k = {k}");
+            if ok {
+                assert!(a.values().windows(2).all(|w| w[1] > w[0]));
+            }
+        }
     }
 }
 
