@@ -1002,7 +1002,7 @@ impl PeriodicOrbit {
     }
 
     /// The signal `q` of the combination Σ_c w_c (case c).
-    pub fn signal(&self, q: Quantity, w: &[f64]) -> Signal {
+    pub fn signal(&self, q: Quantity, w: &[f64]) -> Signal<'_> {
         let red = &self.red;
         let nr = red.nr;
         let ns = 2 * nr;
@@ -1078,16 +1078,20 @@ impl PeriodicOrbit {
                             lk[j * ns + i] = acc;
                         }
                     }
-                    // The combined homogeneous states at the nodes.
-                    let mut h = vec![0.0; (s.n_sub + 1) * ns];
-                    for (c, wc) in w.iter().enumerate() {
-                        if *wc == 0.0 {
-                            continue;
+                    // The combined homogeneous states at the nodes (borrowed, with its weight,
+                    // when one case carries the combination).
+                    let used: Vec<usize> = (0..w.len()).filter(|&c| w[c] != 0.0).collect();
+                    let (h, scale) = if used.len() == 1 {
+                        (std::borrow::Cow::Borrowed(&s.kry[used[0]][..]), w[used[0]])
+                    } else {
+                        let mut h = vec![0.0; (s.n_sub + 1) * ns];
+                        for &c in &used {
+                            for (x, y) in h.iter_mut().zip(&s.kry[c]) {
+                                *x += w[c] * y;
+                            }
                         }
-                        for (x, y) in h.iter_mut().zip(&s.kry[c]) {
-                            *x += wc * y;
-                        }
-                    }
+                        (std::borrow::Cow::Owned(h), 1.0)
+                    };
                     pieces.push(SigPiece {
                         tau0: s.tau0,
                         delta: s.delta,
@@ -1101,6 +1105,7 @@ impl PeriodicOrbit {
                                 .collect(),
                             lk,
                             h,
+                            scale,
                             ns,
                         },
                     });
@@ -1226,23 +1231,24 @@ fn norm_c(v: &[C64]) -> f64 {
 
 /// One piece of a signal (a constant-coefficient segment, or the whole period).
 #[derive(Debug, Clone)]
-pub(crate) struct SigPiece {
+pub(crate) struct SigPiece<'a> {
     tau0: f64,
     delta: f64,
     n_sub: usize,
-    kind: SigKind,
+    kind: SigKind<'a>,
 }
 
 #[derive(Debug, Clone)]
-enum SigKind {
+enum SigKind<'a> {
     /// konst + Σ Re(c e^{iντ}) + Taylor polynomial from each node.
     Poly {
         konst: f64,
         harm: Vec<(f64, C64)>,
         /// ℓ_j = (Aᵀ)^j ℓ, [j][ns].
         lk: Vec<f64>,
-        /// Homogeneous state at the nodes, [node][ns].
-        h: Vec<f64>,
+        /// Homogeneous state at the nodes, [node][ns], times `scale`.
+        h: std::borrow::Cow<'a, [f64]>,
+        scale: f64,
         ns: usize,
     },
     /// u(τ) = Re c₀ + 2 Re Σ_{k≥1} c_k e^{ikν₀τ}; with `force` = (k_j, c_m ω_s, d):
@@ -1257,8 +1263,8 @@ enum SigKind {
 /// A periodic signal in closed form: evaluation with derivatives anywhere, located extrema,
 /// exact mean.
 #[derive(Debug, Clone)]
-pub struct Signal {
-    pieces: Vec<SigPiece>,
+pub struct Signal<'a> {
+    pieces: Vec<SigPiece<'a>>,
     omega_s: f64,
 }
 
@@ -1283,7 +1289,7 @@ fn fourier_eval(coef: &[C64], nu0: f64, tau: f64) -> [f64; DERIVS] {
     out
 }
 
-impl Signal {
+impl Signal<'_> {
     /// Number of pieces.
     pub fn pieces(&self) -> usize {
         self.pieces.len()
@@ -1300,11 +1306,12 @@ impl Signal {
                 harm,
                 lk,
                 h,
+                scale,
                 ns,
             } => {
                 let ns = *ns;
                 let hn = &h[node * ns..(node + 1) * ns];
-                let coef = |j: usize| dot(&lk[j * ns..(j + 1) * ns], hn);
+                let coef = |j: usize| scale * dot(&lk[j * ns..(j + 1) * ns], hn);
                 let mut out = [0.0; DERIVS];
                 if sigma == 0.0 {
                     for d in 0..DERIVS {
@@ -1464,7 +1471,7 @@ impl Signal {
 
 /// A signal on one subinterval (see [`Signal::local`]).
 pub(crate) struct Local<'a> {
-    sig: &'a Signal,
+    sig: &'a Signal<'a>,
     p: usize,
     node: usize,
     coef: std::cell::OnceCell<[f64; POWERS]>,
@@ -1480,6 +1487,7 @@ impl Local<'_> {
             harm,
             lk,
             h,
+            scale,
             ns,
         } = &pc.kind
         else {
@@ -1493,7 +1501,7 @@ impl Local<'_> {
             let hn = &h[self.node * ns..(self.node + 1) * ns];
             let mut a = [0.0; POWERS];
             for j in 0..POWERS {
-                a[j] = dot(&lk[j * ns..(j + 1) * ns], hn);
+                a[j] = scale * dot(&lk[j * ns..(j + 1) * ns], hn);
             }
             a
         });
