@@ -139,7 +139,8 @@ pub struct Spring {
     pub name: String,
     /// First end.
     pub a: usize,
-    /// Second end (`None`: ground, the imposed kinematic motion).
+    /// Second end (`None`: ground, the imposed kinematic motion; absent in JSON).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub b: Option<usize>,
     /// Stiffness (N m/rad).
     pub stiffness: f64,
