@@ -17,6 +17,7 @@ pub mod mesh;
 pub mod modes;
 pub mod params;
 pub mod preload;
+pub mod preload_train;
 pub mod report;
 pub mod report_drive;
 pub mod response;

@@ -91,6 +91,14 @@ pub struct Args {
     /// Skip the charts.
     #[arg(long)]
     no_charts: bool,
+    /// [train] cases: mesh-phase axis MIN:MAX:N (periodic, MAX excluded) of the mesh named
+    /// by --mesh (default the second): the (speed × γ) map of the required pre-load, its
+    /// empty bands and the best placement.
+    #[arg(long, value_name = "MIN:MAX:N")]
+    mesh_phase: Option<String>,
+    /// [train] cases: the mesh of --mesh-phase.
+    #[arg(long, value_name = "NAME")]
+    mesh: Option<String>,
 }
 
 /// Parse `MIN:MAX:N` (rpm) for `flag`.
@@ -172,6 +180,22 @@ struct Output<'a> {
 
 /// Run.
 pub fn run(args: Args) -> Result<u8, CliError> {
+    if crate::cmd::train::is_train_case(Some(&args.case)) {
+        return crate::cmd::preload_train::run(
+            &args.case,
+            args.rpm.as_deref(),
+            args.mesh_phase.as_deref(),
+            args.mesh.as_deref(),
+            args.out.clone(),
+            args.json,
+            args.no_charts,
+        );
+    }
+    if args.mesh_phase.is_some() || args.mesh.is_some() {
+        return Err(CliError::Input(
+            "`--mesh-phase` and `--mesh` apply to [train] cases (write the drive as a [train] to map its pre-load over the mesh phase)".into(),
+        ));
+    }
     let dc = DriveCase::load(&args.case)?.ok_or_else(|| {
         CliError::Input(format!(
             "{} has no [drive] table: `strutt preload` sizes the pre-load of a whole drive",
