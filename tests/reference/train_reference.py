@@ -53,7 +53,7 @@ import scipy.linalg as sla
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq, minimize_scalar
 
-SCRIPT_VERSION = "3"
+SCRIPT_VERSION = "5"
 ROOT = Path(__file__).resolve().parents[2]
 CASES = ["robot_joint", "azimuth_4pinion", "two_stage", "dual_pinion_worm", "dual_pinion"]
 # Three speeds (rpm of the input body) per case for Floquet and the pre-load.
@@ -65,7 +65,7 @@ SPEEDS = {
     "dual_pinion": [20.0, 60.0, 160.0],
 }
 RTOL = ATOL = 1e-12           # DOP853 tolerances
-SAMPLES = 24000               # samples per period of the forced response (>= 20 000)
+SAMPLES = 24000               # samples per period of the forced response (at least)
 MAGNUS_STEPS = 4096           # Magnus steps per period (and twice that for Richardson)
 RIGID_TOL = 1e-12             # |omega^2| below this fraction of the largest: free rotation
 
@@ -771,29 +771,81 @@ class Dop853Response:
         return mesh_forces(self.tr, self.rpm, t, x[:self.r], x[self.r:], self.rhs[k][1](t), self.with_ste)
 
 
+CANDIDATE_WINDOW = 1e-2       # refine every local extreme sample within this of the best
+MAX_CANDIDATES = 40
+SAMPLES_PER_OSCILLATION = 64  # and at least this many per period of the fastest mode
+
+
+def refine_extreme(v, t, seg, ts, T, fun_at, n_samp):
+    """The largest value of a piecewise-smooth function from its samples v (at t, in
+    segments seg of the breakpoints ts): every local maximum sample within CANDIDATE_WINDOW
+    (relative) of the best is refined by bounded Brent within its segment, +-1.5 sample
+    spacings. Returns (value, t, sampled value, segment)."""
+    ok = np.isfinite(v)
+    if not ok.any():
+        return None
+    i_best = int(np.argmax(np.where(ok, v, -np.inf)))
+    vmax = v[i_best]
+    cut = vmax - CANDIDATE_WINDOW * max(abs(vmax), 1e-300)
+    cand = [i for i in range(len(v)) if ok[i] and v[i] >= cut
+            and (i == 0 or not ok[i - 1] or v[i] >= v[i - 1])
+            and (i == len(v) - 1 or not ok[i + 1] or v[i] >= v[i + 1])]
+    cand = sorted(cand, key=lambda i: -v[i])[:MAX_CANDIDATES]
+    h = 1.5 * T / n_samp
+    best = (float(vmax), float(t[i_best]), float(vmax), int(seg[i_best]))
+    for i in cand:
+        k = int(seg[i])
+        lo, hi = max(ts[k], t[i] - h), min(ts[k + 1], t[i] + h)
+        if hi <= lo:
+            continue
+        opt = minimize_scalar(lambda x: -fun_at(k, x), bounds=(lo, hi), method="bounded",
+                              options={"xatol": 1e-13 * T, "maxiter": 200})
+        if -opt.fun > best[0]:
+            best = (float(-opt.fun), float(opt.x), float(vmax), k)
+    return best
+
+
+def samples_for(tr, rpm):
+    """Samples per period: SAMPLES, or SAMPLES_PER_OSCILLATION per period of the fastest
+    mode if that is more."""
+    return max(SAMPLES, int(math.ceil(SAMPLES_PER_OSCILLATION * max_omega(tr) * tr.period(rpm) / (2 * math.pi))))
+
+
 def required_preload(tr, rpm, solver):
     """F_m(t) = F0_m(t) + P s_m(t) with every mesh closed: per mesh the lower bound
-    max_{s>0} -F0/s and upper bound min_{s<0} -F0/s over the period, from SAMPLES samples and
-    refined by bounded Brent (minimize_scalar) around the extreme sample, within its
-    segment."""
+    max_{s>0} -F0/s and upper bound min_{s<0} -F0/s over the period, and the extremes of F_m
+    at the case's P, from SAMPLES samples refined by `refine_extreme`."""
     P = tr.preload["P"] if tr.preload else 0.0
+    T = tr.period(rpm)
     r0 = solver(tr, rpm, tr.T, True)                      # load + STE, no pre-load
-    t, F0, seg = r0.sample(SAMPLES)
+    n_samp = samples_for(tr, rpm)
+    t, F0, seg = r0.sample(n_samp)
     res = dict(rpm=rpm, samples=int(len(t)), periodicity_residual_load=r0.periodicity)
     if tr.preload is None:
-        res["force_min_N"] = F0.min(axis=0).tolist()
-        res["force_max_N"] = F0.max(axis=0).tolist()
-        res["force_mean_N"] = None
-        return res
-    rs = solver(tr, rpm, tr.preload["pattern"], False)     # unit pre-load, no STE
-    res["periodicity_residual_preload"] = rs.periodicity
-    t2, S, seg2 = rs.sample(SAMPLES)
-    assert np.array_equal(t, t2)
+        rs, S = None, np.zeros_like(F0)
+    else:
+        rs = solver(tr, rpm, tr.preload["pattern"], False)     # unit pre-load, no STE
+        res["periodicity_residual_preload"] = rs.periodicity
+        t2, S, _ = rs.sample(n_samp)
+        assert np.array_equal(t, t2)
+
+    def force(k, x, mi):
+        f = r0.forces_at(k, x)[mi]
+        return f + P * rs.forces_at(k, x)[mi] if rs is not None else f
+
     Fc = F0 + P * S
-    res["force_min_N"] = Fc.min(axis=0).tolist()
-    res["force_max_N"] = Fc.max(axis=0).tolist()
+    fmin, fmax, tmin, tmax, smin, smax = [], [], [], [], [], []
+    for mi in range(len(tr.meshes)):
+        hi_ = refine_extreme(Fc[:, mi], t, seg, r0.ts, T, lambda k, x: force(k, x, mi), n_samp)
+        lo_ = refine_extreme(-Fc[:, mi], t, seg, r0.ts, T, lambda k, x: -force(k, x, mi), n_samp)
+        fmax.append(hi_[0]); tmax.append(hi_[1]); smax.append(hi_[2])
+        fmin.append(-lo_[0]); tmin.append(lo_[1]); smin.append(-lo_[2])
+    res["force_min_N"], res["force_max_N"] = fmin, fmax
+    res["force_min_t_s"], res["force_max_t_s"] = tmin, tmax
+    res["force_min_sampled_N"], res["force_max_sampled_N"] = smin, smax
+    if tr.preload is None:
+        return res
     meshes = []
-    T = tr.period(rpm)
     empty = []
     for mi, m in enumerate(tr.meshes):
         d = dict(mesh=m["name"], s_min=float(S[:, mi].min()), s_max=float(S[:, mi].max()))
@@ -805,38 +857,29 @@ def required_preload(tr, rpm, solver):
         for i in range(len(t) - 1):
             if seg[i] == seg[i + 1] and t[i + 1] > t[i] and sm[i] * sm[i + 1] < 0:
                 k = int(seg[i])
-                ts = brentq(lambda x: rs.forces_at(k, x)[mi], t[i], t[i + 1], xtol=1e-15 * T, rtol=1e-15)
-                f0 = float(r0.forces_at(k, ts)[mi])
-                crossings.append(dict(t_s=float(ts), t_over_period=float(ts / T), f0_N=f0))
+                tz = brentq(lambda x: rs.forces_at(k, x)[mi], t[i], t[i + 1], xtol=1e-15 * T, rtol=1e-15)
+                f0 = float(r0.forces_at(k, tz)[mi])
+                crossings.append(dict(t_s=float(tz), t_over_period=float(tz / T), f0_N=f0))
         d["s_zero_crossings"] = crossings
         if any(c["f0_N"] < 0 for c in crossings):
             empty.append(m["name"])
-        for kind, mask, sign in (("lower", S[:, mi] > 0, 1.0), ("upper", S[:, mi] < 0, -1.0)):
+        for kind, sign in (("lower", 1.0), ("upper", -1.0)):
+            mask = sign * S[:, mi] > 0
             if not mask.any():
                 d[kind] = None
                 continue
-            ratio = np.where(mask, -F0[:, mi] / np.where(mask, S[:, mi], 1.0), -sign * np.inf)
-            i = int(np.argmax(sign * ratio))
-            sampled = float(ratio[i])
-            k = int(seg[i])
-            a, b = r0.ts[k], r0.ts[k + 1]
-            h = T / SAMPLES * 1.5
-            lo, hi = max(a, t[i] - h), min(b, t[i] + h)
+            # maximise sign * (-F0/s) over the samples with sign * s > 0
+            v = np.where(mask, sign * (-F0[:, mi] / np.where(mask, S[:, mi], 1.0)), -np.inf)
 
-            def neg(tt):
-                f0 = r0.forces_at(k, tt)[mi]
-                s = rs.forces_at(k, tt)[mi]
-                return -sign * (-f0 / s)
+            def fun(k, x, mi=mi, sign=sign):
+                s_ = rs.forces_at(k, x)[mi]
+                if sign * s_ <= 0:
+                    return -np.inf
+                return sign * (-r0.forces_at(k, x)[mi] / s_)
 
-            best, tbest = sampled, float(t[i])
-            if hi > lo:
-                opt = minimize_scalar(neg, bounds=(lo, hi), method="bounded",
-                                      options={"xatol": 1e-13 * T, "maxiter": 200})
-                val = -sign * opt.fun                      # the ratio at the optimum
-                if sign * val > sign * best:
-                    best, tbest = float(val), float(opt.x)
-            d[kind] = dict(sampled=sampled, refined=best, t_s=tbest, t_over_period=tbest / T,
-                           segment=[a, b])
+            val, tb, sampled, k = refine_extreme(v, t, seg, r0.ts, T, fun, n_samp)
+            d[kind] = dict(sampled=sign * sampled, refined=sign * val, t_s=tb, t_over_period=tb / T,
+                           segment=[r0.ts[k], r0.ts[k + 1]])
         meshes.append(d)
     res["meshes"] = meshes
     if empty:
@@ -902,6 +945,13 @@ def run_case(name, only_fast=False):
         print(f"  {name} floquet {rpm} rpm: rho {fl[-1]['spectral_radius']:.15g}  check diff "
               f"{fl[-1]['check_spectral_radius_rel_diff']:.2e}  {time.time() - t0:.1f} s", file=sys.stderr)
     out["floquet"] = fl
+    out["preload"] = run_preload(name, tr)
+    return out
+
+
+def run_preload(name, tr=None):
+    if tr is None:
+        tr, _ = load(name)
     pre = []
     for rpm in SPEEDS[name]:
         t0 = time.time()
@@ -928,8 +978,7 @@ def run_case(name, only_fast=False):
         pre.append(a)
         print(f"  {name} preload {rpm} rpm: {a.get('required_preload_Nm')} check "
               f"{a['check'].get('required_preload_Nm')}  {time.time() - t0:.1f} s", file=sys.stderr)
-    out["preload"] = pre
-    return out
+    return pre
 
 
 def main():
@@ -938,7 +987,8 @@ def main():
         source="tests/reference/train_reference.py",
         script_version=SCRIPT_VERSION,
         numpy=np.__version__, scipy=scipy.__version__, python=sys.version.split()[0],
-        settings=dict(dop853_rtol=RTOL, dop853_atol=ATOL, samples_per_period=SAMPLES,
+        settings=dict(dop853_rtol=RTOL, dop853_atol=ATOL, samples_per_period_min=SAMPLES,
+                      samples_per_fastest_oscillation=SAMPLES_PER_OSCILLATION, candidate_window=CANDIDATE_WINDOW,
                       magnus_min_steps=MAGNUS_STEPS, rigid_tolerance=RIGID_TOL),
         how=dict(
             kinematics="exact fractions: rho_g = rho_p Z_p / Z_g, shafts equal; period = lcm(den c_m) / gcd(num c_m) input revolutions, c_m = Z_p rho_p",
@@ -953,6 +1003,13 @@ def main():
     out_path = Path(__file__).with_name("train_reference.json")
     if out_path.exists() and sys.argv[1:]:
         result["cases"] = json.loads(out_path.read_text())["cases"]
+    if names == ["--preload-only"]:
+        # the pre-load section only; everything else kept from the file
+        for name in CASES:
+            print(f"{name} ...", file=sys.stderr)
+            result["cases"][name]["preload"] = run_preload(name)
+        out_path.write_text(json.dumps(result, indent=1) + "\n")
+        return
     if names == ["--static-only"]:
         # model, statics and modes only (fast); Floquet and pre-load kept from the file
         for name in CASES:
