@@ -155,7 +155,12 @@ pub struct BifurcationColumn {
     pub period: Option<usize>,
     /// How the run ended.
     pub outcome: PointOutcome,
-    /// Half peak-to-peak of x over the record.
+    /// Half peak-to-peak of x over the record (NaN, absent from JSON, for a diverged
+    /// column: a growing response has no amplitude).
+    #[serde(
+        default = "crate::sweep::nan_value",
+        skip_serializing_if = "crate::sweep::is_nan_value"
+    )]
     pub amplitude: f64,
 }
 

@@ -242,11 +242,13 @@ impl GrowthMonitor {
     }
 }
 
-fn is_nan(v: &f64) -> bool {
+/// serde: a NaN field (no value) is left out.
+pub(crate) fn is_nan_value(v: &f64) -> bool {
     v.is_nan()
 }
 
-fn nan() -> f64 {
+/// serde: a left-out field reads back as NaN.
+pub(crate) fn nan_value() -> f64 {
     f64::NAN
 }
 
@@ -418,23 +420,23 @@ pub struct SteadyState {
     /// Periods recorded.
     pub record_periods: usize,
     /// max x over the record (NaN, absent from JSON, for a diverged point).
-    #[serde(default = "nan", skip_serializing_if = "is_nan")]
+    #[serde(default = "nan_value", skip_serializing_if = "is_nan_value")]
     pub max: f64,
     /// min x over the record (NaN, absent from JSON, for a diverged point).
-    #[serde(default = "nan", skip_serializing_if = "is_nan")]
+    #[serde(default = "nan_value", skip_serializing_if = "is_nan_value")]
     pub min: f64,
     /// Mean of x over the record (NaN, absent from JSON, for a diverged point).
-    #[serde(default = "nan", skip_serializing_if = "is_nan")]
+    #[serde(default = "nan_value", skip_serializing_if = "is_nan_value")]
     pub mean: f64,
     /// RMS of x about its mean over the record (NaN, absent from JSON, for a diverged point).
-    #[serde(default = "nan", skip_serializing_if = "is_nan")]
+    #[serde(default = "nan_value", skip_serializing_if = "is_nan_value")]
     pub rms: f64,
     /// Half peak-to-peak (max − min)/2 (NaN, absent from JSON, for a diverged point: a
     /// growing response has no steady amplitude).
-    #[serde(default = "nan", skip_serializing_if = "is_nan")]
+    #[serde(default = "nan_value", skip_serializing_if = "is_nan_value")]
     pub amplitude: f64,
     /// Peak-to-peak of x' over the record (NaN, absent from JSON, for a diverged point).
-    #[serde(default = "nan", skip_serializing_if = "is_nan")]
+    #[serde(default = "nan_value", skip_serializing_if = "is_nan_value")]
     pub velocity_peak_to_peak: f64,
     /// Period of the recorded motion (absent from JSON when undefined: a diverged point, or
     /// too few recorded periods to test).
