@@ -2,7 +2,9 @@
 use crate::common::{CliError, Csv, Provenance, csv_num as n, default_out, to_json, write_atomic};
 use serde::Serialize;
 use std::path::PathBuf;
-use strutt_model::campbell::{Campbell, CampbellOptions, CrossingKind, Mode, campbell};
+use strutt_model::campbell::{
+    Campbell, CampbellOptions, CrossingKind, Mode, RankedCrossing, campbell, rank_crossings,
+};
 use strutt_model::case::Axis;
 use strutt_model::view::sig4;
 
@@ -12,16 +14,23 @@ is the line j·f_e; where it meets the natural frequency f_n the drive is in for
 resonance (jΩ = 1, Ω = f_e/f_n): the j-th harmonic of the stiffness variation and of the
 transmission error excites the mesh mode. The parametric (Mathieu) resonances sit where the
 mesh frequency itself equals 2 f_n / n (Ω = 2/n; the tongues of `strutt map`): the dotted
-horizontal lines 2f_n/n meet the first-order line there. Every crossing inside the speed
-range is listed with its rpm, mesh frequency and Ω; the excitation each mesh order
-carries (stiffness harmonic κ_j, STE harmonic η_j) is listed with it, so an order whose
-harmonic vanishes can be told apart.
+horizontal lines 2f_n/n meet the first-order line there.
+
+The crossings are ranked by their excitation, each kind separately: a forced order j by
+F̄ κ_j + η_j (the stiffness harmonic acting on the mean deflection, and the STE harmonic,
+whose forcing η_j j²Ω² is η_j at jΩ = 1; units of l_c), a parametric order n by the stiffness
+harmonic κ_n (it sets the width of tongue n to first order). The text lists the 10 most
+excited of each kind with rpm, mesh frequency, Ω and the harmonics; campbell.json (with
+the whole ranking) and campbell.csv hold every crossing. The chart draws only the 8 most
+excited forced orders and the 10 most excited parametric lines (a wide speed range has
+a hundred orders or more: all of them are a solid wedge), and the text says how many
+crossings it leaves out.
 
 Needs gear data (a [gear] table): Z1 and f_n. The speed range is --rpm, else the case's
 [margin] rpm_range, [frc] rpm_min/rpm_max, [sweep] rpm or [map] rpm.
 
 Writes into --out (default reports/out/<case>/campbell):
-  campbell.json        modes, orders, crossings, excitation per order, provenance
+  campbell.json        modes, orders, crossings, excitation per order, ranking, provenance
   campbell.csv         one row per crossing: kind, order, mode, rpm, mesh_hz, hz, omega
   campbell_lines.csv   the drawn lines in long format: line, rpm, hz (N speeds)
   campbell.svg/.png    the chart (rpm below, Ω along the top)
@@ -74,7 +83,12 @@ struct Output<'a> {
     provenance: Provenance<'a>,
     campbell: &'a Campbell,
     excitation: Vec<OrderExcitation>,
+    /// Every crossing ranked by excitation, each kind separately.
+    ranking: Vec<RankedCrossing>,
 }
+
+/// Crossings of each kind listed in the text (the most excited; all in campbell.json).
+const TEXT_CROSSINGS: usize = 10;
 
 /// The speed range from the flag or the case's tables (needs gear data).
 pub fn speed_range(case: &strutt_model::Case, flag: Option<Axis>) -> Result<Axis, CliError> {
@@ -203,11 +217,16 @@ pub fn kind_name(k: CrossingKind) -> &'static str {
     }
 }
 
-/// The crossings as a text table (4 significant figures).
-pub fn crossings_table(c: &Campbell, exc: &[OrderExcitation]) -> String {
+/// The `listed` crossings as a text table, in their order (4 significant figures).
+pub fn crossings_table(
+    c: &Campbell,
+    exc: &[OrderExcitation],
+    listed: &[&RankedCrossing],
+) -> String {
     let mut s = String::new();
-    s += "  kind        resonance      rpm      mesh Hz   at Hz     Ω        excitation\n";
-    for x in &c.crossings {
+    s += "  kind        resonance      rpm      mesh Hz   at Hz     Ω        weight     excitation\n";
+    for r in listed {
+        let x = &c.crossings[r.index];
         let (what, e) = match x.kind {
             CrossingKind::Forced => {
                 let e = exc.iter().find(|e| e.order == x.order);
@@ -227,13 +246,14 @@ pub fn crossings_table(c: &Campbell, exc: &[OrderExcitation]) -> String {
             CrossingKind::Parametric => (format!("f_e = 2f/{}", x.order), "parametric".into()),
         };
         s += &format!(
-            "  {:<11} {:<14} {:<8} {:<9} {:<9} {:<8} {}\n",
+            "  {:<11} {:<14} {:<8} {:<9} {:<9} {:<8} {:<10} {}\n",
             kind_name(x.kind),
             what,
             sig4(x.rpm),
             sig4(x.mesh_hz),
             sig4(x.hz),
             sig4(x.omega),
+            sig4(r.excitation),
             e
         );
     }
@@ -255,10 +275,17 @@ pub fn run(args: Args) -> Result<u8, CliError> {
         .out
         .clone()
         .unwrap_or_else(|| default_out(&case, "campbell"));
+    let exc = strutt_report::figures::campbell::single_mesh_excitation(
+        &case.params,
+        c.mesh_orders,
+        c.parametric_orders,
+    );
+    let ranking = rank_crossings(&c, std::slice::from_ref(&exc));
     let doc = Output {
         provenance: Provenance::of(&case, &ca),
         campbell: &c,
         excitation,
+        ranking,
     };
     let json = to_json(&doc)?;
     // Lines in long format at N speeds.
@@ -278,7 +305,9 @@ pub fn run(args: Args) -> Result<u8, CliError> {
     }
     let chart = (!args.no_plots).then(|| {
         strutt_plot::Chart::from(strutt_report::figures::campbell::campbell_chart(
-            &c, &case.name,
+            &c,
+            &doc.ranking,
+            &case.name,
         ))
     });
     write_atomic(&out.join("campbell.json"), json.as_bytes())?;
@@ -314,7 +343,30 @@ pub fn run(args: Args) -> Result<u8, CliError> {
         nf,
         c.crossings.len() - nf
     );
-    print!("{}", crossings_table(&c, &doc.excitation));
+    let listed: Vec<&RankedCrossing> = doc
+        .ranking
+        .iter()
+        .filter(|r| r.rank < TEXT_CROSSINGS)
+        .collect();
+    println!(
+        "the most excited (up to {TEXT_CROSSINGS} of each kind; forced: F̄ κ_j + η_j in l_c, parametric: κ_n; every crossing in campbell.json and campbell.csv):"
+    );
+    print!("{}", crossings_table(&c, &doc.excitation, &listed));
+    let shown = strutt_report::figures::campbell::drawn(&doc.ranking);
+    if !args.no_plots {
+        println!(
+            "chart: the {} most excited forced orders and {} parametric lines drawn; {} weaker crossings left out",
+            shown
+                .iter()
+                .filter(|r| r.kind == CrossingKind::Forced)
+                .count(),
+            shown
+                .iter()
+                .filter(|r| r.kind == CrossingKind::Parametric)
+                .count(),
+            c.crossings.len() - shown.len()
+        );
+    }
     println!("wrote {}", out.display());
     Ok(0)
 }

@@ -365,7 +365,7 @@ pub fn build(case: &Case, progress: &dyn Fn(&str)) -> Result<Report, ReportError
     if let Some(c) = &results.campbell {
         figures.push((
             "campbell".into(),
-            crate::figures::campbell::campbell_chart(&c.campbell, &case.name).into(),
+            crate::figures::campbell::campbell_chart(&c.campbell, &c.ranking, &case.name).into(),
         ));
     }
     let mut doc = text::document(&results, &figures);
@@ -1073,10 +1073,18 @@ fn campbell_section(case: &Case, range: &OperatingRange) -> Option<results::Camp
                 .sum()
         })
         .collect();
+    let excitation = crate::figures::campbell::single_mesh_excitation(
+        &case.params,
+        c.mesh_orders,
+        c.parametric_orders,
+    );
+    let ranking = strutt_model::campbell::rank_crossings(&c, std::slice::from_ref(&excitation));
     Some(results::CampbellSection {
         campbell: c,
         stiffness_harmonics,
         ste_harmonics,
+        excitation,
+        ranking,
     })
 }
 
@@ -1369,6 +1377,7 @@ fn crosscheck_section(case: &Case, missing: &mut Vec<String>) -> CrossCheck {
                 .collect(),
             pass: Some(report.all_pass),
             skipped: None,
+            branch_tolerances: report.branch_tolerances.clone(),
             report: serde_json::to_value(&report).ok(),
         },
         Err(e) => {
@@ -1377,6 +1386,7 @@ fn crosscheck_section(case: &Case, missing: &mut Vec<String>) -> CrossCheck {
                 rows: vec![],
                 pass: None,
                 skipped: Some(e.to_string()),
+                branch_tolerances: vec![],
                 report: None,
             }
         }

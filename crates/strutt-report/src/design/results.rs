@@ -427,14 +427,20 @@ pub struct CampbellSection {
     pub stiffness_harmonics: Vec<f64>,
     /// STE harmonic η_j of each mesh order.
     pub ste_harmonics: Vec<f64>,
+    /// What excites the mesh mode per order (forced F̄ κ_j + η_j, parametric κ_n).
+    pub excitation: strutt_model::campbell::ModeExcitation,
+    /// Every crossing ranked by excitation, each kind separately (index into
+    /// `campbell.crossings`, excitation, rank): the text and the chart show the first.
+    pub ranking: Vec<strutt_model::campbell::RankedCrossing>,
 }
 
 impl CampbellSection {
-    /// The forced crossings whose order carries excitation (κ_j or η_j > 1e-12).
+    /// The forced crossings whose order carries excitation (κ_j or η_j > 1e-12), the most
+    /// excited first (the ranking's order).
     pub fn excited_forced(&self) -> Vec<&strutt_model::campbell::Crossing> {
-        self.campbell
-            .crossings
+        self.ranking
             .iter()
+            .map(|r| &self.campbell.crossings[r.index])
             .filter(|x| {
                 x.kind == strutt_model::campbell::CrossingKind::Forced && {
                     let j = x.order - 1;
@@ -603,6 +609,8 @@ pub struct CrossCheck {
     /// Why it is empty.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub skipped: Option<String>,
+    /// The (d) tolerance of each curve with the reason it follows from the curve's method.
+    pub branch_tolerances: Vec<strutt_sim::check::BranchTolerance>,
     /// The full check report as JSON (from `strutt_sim::check`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub report: Option<serde_json::Value>,

@@ -136,15 +136,32 @@ pub fn summary(r: &Results) -> Vec<String> {
             );
         } else {
             v.push(format!(
-                "Forced resonances inside {}–{} rpm (mesh order j meets f_n = {} Hz): {}.",
+                "Forced resonances inside {}–{} rpm (mesh order j meets f_n = {} Hz){}: {}{}.",
                 g(c.campbell.rpm[0]),
                 g(c.campbell.rpm[1]),
                 g(c.campbell.modes[0].hz),
+                if forced.len() > MAX_FORCED_IN_TEXT {
+                    format!(
+                        ", the {MAX_FORCED_IN_TEXT} most excited of {}",
+                        forced.len()
+                    )
+                } else {
+                    String::new()
+                },
                 forced
                     .iter()
+                    .take(MAX_FORCED_IN_TEXT)
                     .map(|x| format!("j = {} at {} rpm", x.order, g(x.rpm)))
                     .collect::<Vec<_>>()
-                    .join(", ")
+                    .join(", "),
+                if forced.len() > MAX_FORCED_IN_TEXT {
+                    format!(
+                        " (ranked by F̄ κ_j + η_j; the other {} in section 9 and results.json)",
+                        forced.len() - MAX_FORCED_IN_TEXT
+                    )
+                } else {
+                    String::new()
+                }
             ));
         }
         let par = c
@@ -617,7 +634,7 @@ fn resonances_finding(r: &Results) -> Option<Finding> {
             .filter(|x| x.kind == strutt_model::campbell::CrossingKind::Parametric)
             .collect();
         let mut ev = vec![];
-        for x in &forced {
+        for x in forced.iter().take(MAX_FORCED_IN_TEXT) {
             ev.push(format!(
                 "Mesh order j = {} meets f_n = {} Hz at {} rpm (f_e = {} Hz, Ω = 1/{}); its excitation: stiffness harmonic κ_{} = {}, STE harmonic η_{} = {}.",
                 x.order,
@@ -631,10 +648,19 @@ fn resonances_finding(r: &Results) -> Option<Finding> {
                 g(c.ste_harmonics[x.order - 1])
             ));
         }
-        if !par.is_empty() {
+        if forced.len() > MAX_FORCED_IN_TEXT {
             ev.push(format!(
-                "Parametric resonance centres Ω = 2/n inside the range: n = {} (the tongues' widths and critical variation are in section 3).",
-                par.iter().map(|x| x.order.to_string()).collect::<Vec<_>>().join(", ")
+                "{} more excited mesh orders meet f_n in the range, each more weakly excited (F̄ κ_j + η_j) than those above: section 9 and results.json (campbell.ranking).",
+                forced.len() - MAX_FORCED_IN_TEXT
+            ));
+        }
+        if !par.is_empty() {
+            let (lo, hi) = par.iter().fold((usize::MAX, 0), |(a, b), x| {
+                (a.min(x.order), b.max(x.order))
+            });
+            ev.push(format!(
+                "Parametric resonance centres Ω = 2/n inside the range: {} (n = {lo}–{hi}; the tongues' widths and critical variation are in section 3).",
+                if par.len() == hi - lo + 1 { "every order".to_string() } else { format!("{} orders", par.len()) }
             ));
         }
         if let Some(m) = &r.steady_state.range_max {
@@ -654,10 +680,16 @@ fn resonances_finding(r: &Results) -> Option<Finding> {
                 "No excited mesh order meets the natural frequency inside the speed range.".into()
             } else {
                 format!(
-                    "The speed range contains {} forced resonance(s) of the mesh: {}.",
+                    "The speed range contains {} forced resonance(s) of the mesh{}: {}.",
                     forced.len(),
+                    if forced.len() > MAX_FORCED_IN_TEXT {
+                        format!("; the {MAX_FORCED_IN_TEXT} most excited")
+                    } else {
+                        String::new()
+                    },
                     forced
                         .iter()
+                        .take(MAX_FORCED_IN_TEXT)
                         .map(|x| format!("order {} at {} rpm", x.order, g(x.rpm)))
                         .collect::<Vec<_>>()
                         .join(", ")
@@ -1241,7 +1273,19 @@ fn maps_section(d: &mut Doc, cx: &Context) {
             ));
         }
         let listed = |c: &&CriticalPoint| at_zero.len() <= 3 || !at_zero.contains(c);
-        crit.extend(m.critical.iter().filter(listed).map(|c| {
+        // The most critical tongues first (Ω × κ: the lowest κ*, the first to open; Ω × ζ:
+        // the largest ζ*, the hardest to damp), cut to MAX_TONGUES_IN_TEXT; the rest are
+        // counted (every tongue is in results.json).
+        let mut ranked: Vec<&CriticalPoint> = m.critical.iter().filter(listed).collect();
+        if m.plane == "omega_kappa" {
+            ranked.sort_by(|a, b| a.value.total_cmp(&b.value).then(a.order.cmp(&b.order)));
+        } else {
+            ranked.sort_by(|a, b| b.value.total_cmp(&a.value).then(a.order.cmp(&b.order)));
+        }
+        let left_out = ranked.len().saturating_sub(MAX_TONGUES_IN_TEXT);
+        ranked.truncate(MAX_TONGUES_IN_TEXT);
+        let named = ranked.len();
+        crit.extend(ranked.into_iter().map(|c| {
             format!(
                 "n = {}: {} {} at Ω = {}{}",
                 c.order,
@@ -1286,7 +1330,18 @@ fn maps_section(d: &mut Doc, cx: &Context) {
             fv(m.fixed),
             pct(m.stable_fraction),
             g(m.liouville_residual_max),
-            if crit.is_empty() { "none open in the map".into() } else { crit.join("; ") }
+            if crit.is_empty() {
+                "none open in the map".into()
+            } else if left_out > 0 {
+                format!(
+                    "{} (the {} most critical, {}; {left_out} more tongues in results.json, maps[].critical)",
+                    crit.join("; "),
+                    named,
+                    if m.plane == "omega_kappa" { "lowest critical variation first" } else { "largest ζ* first" }
+                )
+            } else {
+                crit.join("; ")
+            }
         ));
     }
     if cx.has("map_omega_kappa") {
@@ -1848,6 +1903,14 @@ fn backlash_section(d: &mut Doc, cx: &Context) {
     }
 }
 
+/// Tongues named one by one in a map's paragraph (the most critical; all in results.json).
+pub const MAX_TONGUES_IN_TEXT: usize = 8;
+/// Forced resonances named in the summary and the findings (the most strongly excited; all
+/// in results.json and section 9).
+pub const MAX_FORCED_IN_TEXT: usize = 5;
+/// Crossings of each kind in the section 9 table (the most strongly excited).
+pub const MAX_CROSSINGS_IN_TABLE: usize = 10;
+
 /// Section: 8. Cross-check.
 fn crosscheck_section(d: &mut Doc, cx: &Context) {
     let r = cx.r;
@@ -1864,6 +1927,17 @@ fn crosscheck_section(d: &mut Doc, cx: &Context) {
             ],
             r.crosscheck.rows.clone(),
         );
+        if !r.crosscheck.branch_tolerances.is_empty() {
+            d.p(format!(
+                "Tolerances of the (d) rows, from each curve's method: {}.",
+                r.crosscheck
+                    .branch_tolerances
+                    .iter()
+                    .map(|t| format!("{} {} ({})", t.curve, g(t.tolerance), t.reason))
+                    .collect::<Vec<_>>()
+                    .join("; ")
+            ));
+        }
     } else if let Some(why) = &r.crosscheck.skipped {
         d.p(format!("Not available: {why}. Built-in checks reported above: Liouville residual {} at the operating point; RK4 vs harmonic balance peak-to-peak {}; mean-force identity {}.",
             g(r.stability.floquet.liouville_residual),
@@ -1879,19 +1953,29 @@ fn campbell_section(d: &mut Doc, cx: &Context) {
     match &r.campbell {
         Some(c) => {
             let cb = &c.campbell;
+            let n_forced = cb
+                .crossings
+                .iter()
+                .filter(|x| x.kind == strutt_model::campbell::CrossingKind::Forced)
+                .count();
             d.p(format!(
-                "Mesh frequency f_e = Z1 · rpm / 60 = {}–{} Hz over {}–{} rpm against the natural frequency f_n = {} Hz. Forced resonance of mesh order j where j f_e = f_n (jΩ = 1); parametric resonance where f_e = 2 f_n / n (Ω = 2/n). Every crossing in the range:",
+                "Mesh frequency f_e = Z1 · rpm / 60 = {}–{} Hz over {}–{} rpm against the natural frequency f_n = {} Hz. Forced resonance of mesh order j where j f_e = f_n (jΩ = 1); parametric resonance where f_e = 2 f_n / n (Ω = 2/n). The crossings ranked by their excitation (forced order j: F̄ κ_j + η_j in units of l_c, the stiffness harmonic on the mean deflection and the STE harmonic; parametric n: the stiffness harmonic κ_n, which sets tongue n's width), the {} most excited of each kind (of {} forced and {} parametric in the range; all in results.json, campbell.ranking):",
                 g(cb.mesh_hz(cb.rpm[0])),
                 g(cb.mesh_hz(cb.rpm[1])),
                 g(cb.rpm[0]),
                 g(cb.rpm[1]),
-                g(cb.modes[0].hz)
+                g(cb.modes[0].hz),
+                MAX_CROSSINGS_IN_TABLE,
+                n_forced,
+                cb.crossings.len() - n_forced
             ));
             d.table(
-                &["resonance", "pinion rpm", "mesh Hz", "Ω", "excitation"],
-                cb.crossings
+                &["resonance", "pinion rpm", "mesh Hz", "Ω", "weight", "excitation"],
+                c.ranking
                     .iter()
-                    .map(|x| {
+                    .filter(|r| r.rank < MAX_CROSSINGS_IN_TABLE)
+                    .map(|r| {
+                        let x = &cb.crossings[r.index];
                         let (what, exc) = match x.kind {
                             strutt_model::campbell::CrossingKind::Forced => (
                                 format!("forced, order j = {}", x.order),
@@ -1908,12 +1992,14 @@ fn campbell_section(d: &mut Doc, cx: &Context) {
                                 "stiffness variation".into(),
                             ),
                         };
-                        vec![what, g(x.rpm), g(x.mesh_hz), g(x.omega), exc]
+                        vec![what, g(x.rpm), g(x.mesh_hz), g(x.omega), g(r.excitation), exc]
                     })
                     .collect(),
             );
             if cx.has("campbell") {
-                d.figure("campbell", "Campbell diagram: mesh orders j·f_e against f_n (● forced, jΩ = 1) and the parametric lines 2f_n/n (◆, Ω = 2/n); Ω along the top.");
+                let shown = crate::figures::campbell::drawn(&c.ranking);
+                let nf = shown.iter().filter(|r| r.kind == strutt_model::campbell::CrossingKind::Forced).count();
+                d.figure("campbell", format!("Campbell diagram: the {nf} most excited mesh orders j·f_e against f_n (● forced, jΩ = 1) and the {} most excited parametric lines 2f_n/n (◆, Ω = 2/n); Ω along the top. Left out: {} weaker crossings ({} forced, {} parametric; listed in results.json).", shown.len() - nf, cb.crossings.len() - shown.len(), n_forced - nf, cb.crossings.len() - n_forced - (shown.len() - nf)));
             }
         }
         None => d.p("Not available: the Campbell diagram needs gear data and a speed range in rpm ([margin] rpm_range)."),

@@ -1,8 +1,10 @@
 //! The Campbell diagrams: frequency (Hz) against pinion speed (rpm).
 //!
-//! Single mesh ([`campbell_chart`]): mesh-order lines j f_e, the natural frequency (bold),
-//! the parametric lines 2 f_k / n that meet the mesh line inside the range (dotted), and every
-//! crossing marked: forced resonances ● labelled "j×", parametric ◆ labelled "2/n".
+//! Single mesh ([`campbell_chart`]): the natural frequency (bold) and, of the crossings ranked
+//! by excitation ([`strutt_model::campbell::rank_crossings`], [`single_mesh_excitation`]), the
+//! [`FORCED_LINES`] most excited mesh-order lines j f_e and [`PARAMETRIC_LINES`] most excited
+//! parametric lines 2 f_k / n (dotted), their crossings marked: forced ● labelled "j×",
+//! parametric ◆ labelled "2/n". The rest is left out (the caller's caption says how many).
 //!
 //! Whole drive ([`drive_campbell_chart`]): the modes, the order lines j f_e and n f_e / 2 of
 //! the orders the report text lists, and every resonance the text lists marked on them. The
@@ -12,7 +14,8 @@
 //! Both put the legend outside the plot area (right) and label every order line at the end
 //! where it leaves the plot; labels that would overlap are dropped by the renderer.
 
-use strutt_model::campbell::{Campbell, CrossingKind};
+use strutt_model::Params;
+use strutt_model::campbell::{Campbell, CrossingKind, ModeExcitation, RankedCrossing};
 use strutt_model::drive::{Mode as DriveMode, Resonance, ResonanceKind};
 use strutt_model::view::sig4;
 use strutt_plot::{
@@ -20,8 +23,68 @@ use strutt_plot::{
     XBand,
 };
 
-/// Parametric orders n drawn as lines (and labelled); all are marked.
-const PARAMETRIC_LINES: usize = 10;
+/// Parametric lines drawn (and marked, labelled): the most strongly excited orders.
+pub const PARAMETRIC_LINES: usize = 10;
+/// Forced mesh-order lines drawn (and their crossings marked, labelled): the most strongly
+/// excited orders. More cannot be read: 138 order lines below 150 rpm were a solid wedge.
+pub const FORCED_LINES: usize = 8;
+/// A stiffness harmonic at or below this is rounding of one that vanishes analytically
+/// (sin(jπ(ε_α − 1)) = 0 for the rectangular wave).
+pub const NEGLIGIBLE_HARMONIC: f64 = 1e-12;
+
+/// What excites the single mesh's one mode, per order (for
+/// [`strutt_model::campbell::rank_crossings`]): forced order j carries F̄ |κ_j| + η_j (the
+/// stiffness harmonic acting on the mean deflection F̄, and the STE harmonic, whose forcing
+/// η_j j²Ω² is η_j at the resonance jΩ = 1; both in units of l_c, phases ignored: an upper
+/// bound), tongue n the stiffness harmonic |κ_n| (it sets the width of tongue n to first
+/// order). The mode is the mesh deflection itself, so its weight on the mesh is 1.
+pub fn single_mesh_excitation(
+    p: &Params,
+    mesh_orders: usize,
+    parametric_orders: usize,
+) -> ModeExcitation {
+    let n = mesh_orders.max(parametric_orders);
+    let mut kappa = vec![0.0; n];
+    for h in p.stiffness.harmonics(n) {
+        if let Some(v) = (h.order as usize)
+            .checked_sub(1)
+            .and_then(|i| kappa.get_mut(i))
+            && h.amplitude.abs() > NEGLIGIBLE_HARMONIC
+        {
+            *v = h.amplitude.abs();
+        }
+    }
+    let eta = |j: usize| -> f64 {
+        p.ste
+            .iter()
+            .filter(|h| h.order as usize == j)
+            .map(|h| h.amplitude)
+            .sum()
+    };
+    ModeExcitation {
+        forced: (1..=mesh_orders)
+            .map(|j| p.fbar.abs() * kappa[j - 1] + eta(j))
+            .collect(),
+        parametric: kappa[..parametric_orders].to_vec(),
+    }
+}
+
+/// The crossings a chart draws: the [`FORCED_LINES`] strongest forced and [`PARAMETRIC_LINES`]
+/// strongest parametric crossings of `ranking` that carry any excitation.
+pub fn drawn(ranking: &[RankedCrossing]) -> Vec<RankedCrossing> {
+    ranking
+        .iter()
+        .filter(|r| {
+            r.excitation > 0.0
+                && r.rank
+                    < match r.kind {
+                        CrossingKind::Forced => FORCED_LINES,
+                        CrossingKind::Parametric => PARAMETRIC_LINES,
+                    }
+        })
+        .copied()
+        .collect()
+}
 
 /// Headroom above the highest marked crossing (fraction of its frequency).
 const HEADROOM: f64 = 0.3;
@@ -50,20 +113,31 @@ fn line_end_label(slope: f64, x: (f64, f64), ytop: f64, text: String) -> TextLab
     }
 }
 
-/// The chart of `c`, titled with the case name.
-pub fn campbell_chart(c: &Campbell, case: &str) -> LineChart {
+/// The chart of `c`, titled with the case name: the order lines and crossings of
+/// [`drawn`]`(ranking)` only (the strongest; a caption must say what is left out).
+pub fn campbell_chart(c: &Campbell, ranking: &[RankedCrossing], case: &str) -> LineChart {
     let [lo, hi] = c.rpm;
     let fmax = c.modes.iter().map(|m| m.hz).fold(0.0, f64::max);
     let ytop = 1.15 * fmax;
     let mut series = Vec::new();
     let mut labels = Vec::new();
-    for j in 1..=c.mesh_orders {
+    let shown = drawn(ranking);
+    let mut forced_orders: Vec<usize> = shown
+        .iter()
+        .filter(|r| r.kind == CrossingKind::Forced)
+        .map(|r| c.crossings[r.index].order)
+        .collect();
+    forced_orders.sort_unstable();
+    forced_orders.dedup();
+    let mut first_order = true;
+    for j in forced_orders {
         // Clip each order line at the top of the chart.
         let rpm_top = (60.0 * ytop / (j as f64 * c.pinion_teeth as f64)).min(hi);
         let x1 = rpm_top.max(lo);
         series.push(Series {
-            name: if j == 1 {
-                "mesh orders j·f_e".into()
+            name: if first_order {
+                first_order = false;
+                "mesh orders j·f_e (the most excited)".into()
             } else {
                 String::new()
             },
@@ -89,24 +163,15 @@ pub fn campbell_chart(c: &Campbell, case: &str) -> LineChart {
     }
     // Parametric lines 2f/n for the low orders (the strongest tongues), drawn from the left
     // edge to their crossing with the mesh line; higher orders are marked only.
-    let n_par = c
-        .crossings
-        .iter()
-        .filter(|x| x.kind == CrossingKind::Parametric)
-        .count();
     let mut first_par = true;
-    for x in c
-        .crossings
+    for x in shown
         .iter()
-        .filter(|x| x.kind == CrossingKind::Parametric && x.order <= PARAMETRIC_LINES)
+        .filter(|r| r.kind == CrossingKind::Parametric)
+        .map(|r| &c.crossings[r.index])
     {
         series.push(Series {
             name: if first_par {
-                if n_par > PARAMETRIC_LINES {
-                    format!("parametric 2f/n (lines n ≤ {PARAMETRIC_LINES}, ◆ every n)")
-                } else {
-                    "parametric 2f/n".into()
-                }
+                "parametric 2f/n (the most excited)".into()
             } else {
                 String::new()
             },
@@ -116,13 +181,11 @@ pub fn campbell_chart(c: &Campbell, case: &str) -> LineChart {
         });
         first_par = false;
     }
-    // Every crossing is marked and offered a label; the renderer drops the labels that find
-    // no free place (the report's table lists every crossing). Labels are placed in order,
-    // so the forced crossings and then the low parametric orders come first.
-    let mut ordered: Vec<&strutt_model::campbell::Crossing> = c.crossings.iter().collect();
-    ordered.sort_by_key(|x| (x.kind == CrossingKind::Parametric, x.order));
-    let markers = ordered
-        .into_iter()
+    // The drawn crossings are marked and offered a label, strongest first; the renderer drops
+    // the labels that find no free place.
+    let markers = shown
+        .iter()
+        .map(|r| &c.crossings[r.index])
         .map(|x| Marker {
             x: x.rpm,
             y: x.hz,
@@ -478,11 +541,12 @@ mod tests {
         assert!(c.series.iter().any(|s| s.name.contains("n = 1…6")));
     }
 
-    /// The single-mesh chart of spur_19_87 (500–3000 rpm): every crossing is marked at its
-    /// closed-form position (forced 60 f / (j Z1) at f, parametric 120 f / (n Z1) at 2f/n) to
-    /// half a pixel, inside the y range, and the labels drawn never overlap.
+    /// The single-mesh chart of spur_19_87 (500–3000 rpm): the most excited crossings (ranked
+    /// by the hand-checked excitation) are marked at their closed-form positions (forced
+    /// 60 f / (j Z1) at f, parametric 120 f / (n Z1) at 2f/n) to half a pixel, inside the y
+    /// range, no weaker crossing displaces a stronger one, and the labels never overlap.
     #[test]
-    fn single_mesh_chart_marks_every_crossing() {
+    fn single_mesh_chart_marks_the_most_excited_crossings() {
         use strutt_model::campbell::{CampbellOptions, Mode, campbell};
         let case = strutt_model::Case::load(&case_path("spur_19_87.toml")).unwrap();
         let conv = case.conversion.as_ref().unwrap();
@@ -501,9 +565,44 @@ mod tests {
             },
         )
         .unwrap();
-        let l = render(campbell_chart(&c, &case.name));
-        assert_eq!(l.markers.len(), c.crossings.len());
-        for x in &c.crossings {
+        let exc = single_mesh_excitation(&case.params, c.mesh_orders, c.parametric_orders);
+        let ranking = strutt_model::campbell::rank_crossings(&c, std::slice::from_ref(&exc));
+        let shown = drawn(&ranking);
+        let l = render(campbell_chart(&c, &ranking, &case.name));
+        // The drawn crossings: the FORCED_LINES most excited forced orders (excitation
+        // F̄ κ_j + η_j) and the PARAMETRIC_LINES most excited tongues (κ_n), each marked once.
+        let n_forced = shown
+            .iter()
+            .filter(|r| r.kind == CrossingKind::Forced)
+            .count();
+        assert_eq!(n_forced, FORCED_LINES);
+        assert_eq!(shown.len() - n_forced, PARAMETRIC_LINES);
+        assert_eq!(l.markers.len(), shown.len());
+        // No order left out carries more excitation than a drawn one of its kind.
+        for r in &ranking {
+            if !shown.contains(r) {
+                let weakest = shown
+                    .iter()
+                    .filter(|d| d.kind == r.kind)
+                    .map(|d| d.excitation)
+                    .fold(f64::INFINITY, f64::min);
+                assert!(
+                    r.excitation <= weakest,
+                    "{r:?} left out, weakest drawn {weakest}"
+                );
+            }
+        }
+        // spur_19_87's forced excitation by hand for j = 3: F̄ κ_3 (F̄ = 1, no STE at j = 3),
+        // κ_3 = 2 (k_d − k_s) |sin(3π(ε − 1))| / (3π) of the rectangular wave.
+        let (kd, ks) = strutt_model::stiffness::rect_levels(1.6, 0.7727);
+        let k3 = 2.0 * (kd - ks) * (3.0 * std::f64::consts::PI * 0.6).sin().abs()
+            / (3.0 * std::f64::consts::PI);
+        assert!(
+            (exc.forced[2] - case.params.fbar * k3).abs() < 1e-12,
+            "{} vs {k3}",
+            exc.forced[2]
+        );
+        for x in shown.iter().map(|r| &c.crossings[r.index]) {
             let (rpm, hz) = match x.kind {
                 CrossingKind::Forced => (60.0 * fnat / (x.order as f64 * z1), fnat),
                 CrossingKind::Parametric => (
