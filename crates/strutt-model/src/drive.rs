@@ -653,12 +653,12 @@ impl DriveModel {
         }
     }
 
-    /// Fastest free-vibration rate of the drive (rad/s) with every present mesh closed:
-    /// the largest undamped natural frequency with each mesh at the upper bound of its
-    /// stiffness plus the largest damping rate,
-    /// ω_fast = sqrt(λ_max(M^{−1/2} K_max M^{−1/2})) + λ_max(M^{−1/2} C M^{−1/2}).
+    /// Fastest free-vibration rate of the drive (rad/s) with every present mesh closed: the
+    /// largest undamped natural frequency with each mesh at the upper bound of its stiffness,
+    /// ω_fast = sqrt(λ_max(M^{−1/2} K_max M^{−1/2})). Damping is left out, as in the single
+    /// mesh's bound on Ω: the damping ratios are at most [`crate::MAX_ZETA`], so the damped
+    /// rates stay within a fixed factor of it (and a heavily damped drive is not refused).
     pub fn fastest_rate(&self) -> f64 {
-        let present = [self.meshes[0].is_some(), self.meshes[1].is_some()];
         let mut k = [[0.0; 3]; 3];
         k[0][0] = self.worm_stiffness;
         k[1][1] = self.worm_stiffness;
@@ -670,17 +670,14 @@ impl DriveModel {
                 );
             }
         }
-        let c = self.damping(present);
         let sq = self.inertia.map(f64::sqrt);
-        let (mut kh, mut ch) = ([[0.0; 3]; 3], [[0.0; 3]; 3]);
+        let mut kh = [[0.0; 3]; 3];
         for i in 0..3 {
             for j in 0..3 {
                 kh[i][j] = k[i][j] / (sq[i] * sq[j]);
-                ch[i][j] = c[i][j] / (sq[i] * sq[j]);
             }
         }
-        let top = |m: &M3| jacobi3(m).0.iter().copied().fold(0.0, f64::max);
-        top(&kh).sqrt() + top(&ch)
+        jacobi3(&kh).0.iter().copied().fold(0.0, f64::max).sqrt()
     }
 
     /// Lowest pinion speed (rpm) the drive's solvers accept: one mesh period holds at most
@@ -1700,9 +1697,15 @@ mod tests {
         assert!(e.contains("`--rpm` = 1e-9") && e.contains("rpm"), "{e}");
         assert!(d.check_speed("--rpm", f64::NAN, f64::NAN).is_err());
         assert!(d.check_speed("--rpm", 2e6, 2e6).is_err());
-        // Damping and the stiffness variation only raise it.
-        let damped = article().build().unwrap();
-        assert!(damped.lowest_rpm() > lowest);
+        // The stiffness variation raises it (κ = 0.1: by sqrt(1.1) at most); damping does
+        // not enter (ζ_m = 10 is accepted at the shipped speeds).
+        let varied = article().build().unwrap();
+        assert!(varied.lowest_rpm() > lowest && varied.lowest_rpm() <= lowest * 1.1f64.sqrt());
+        let mut heavy = article();
+        heavy.mesh_damping_ratio = Some(10.0);
+        let heavy = heavy.build().unwrap();
+        assert_eq!(heavy.lowest_rpm(), varied.lowest_rpm());
+        assert!(heavy.check_speed("margin.rpm_range[0]", 5.0, 5.0).is_ok());
     }
 
     #[test]
