@@ -48,8 +48,15 @@ fn parse_list(s: &str) -> Result<OmegaList, String> {
 ///     truncation estimate);
 /// (c) HB folds vs shooting folds (1e-3 Ω) vs the jumps of up/down sweeps (within one Ω step)
 ///     over --window (default: the case's speed range — [sweep] omega/rpm, [frc] range, [margin] range — else 0.6:1.4);
-/// (d) every settled period-1 sweep state lies on a stable part of the HB and shooting
-///     curves (2 % of the peak amplitude).
+///     the shooting curve is continued where the HB curve loses contact, folds or grazes
+///     (widened ×1.25, at least the top octave of the window), in Ω bands of ratio ≤ 2 with
+///     their own RK4 steps; at the sweep speeds outside (teeth in contact: one orbit) shooting
+///     solves each speed directly;
+/// (d) every settled period-1 sweep state lies on a stable part of the HB (on a rectangular
+///     stiffness: the exact flow, named so) and shooting curves, within a tolerance from each
+///     curve's method, stated with its reason in check.json (branch_tolerances): 2 % of the
+///     peak amplitude for shooting and the exact flow, plus 2 × the first-order truncation
+///     estimate Σ_(k>H) (F̄|κ_k| + η_k k²Ω²)/|1 − k²Ω² + 2iζkΩ| for harmonic balance.
 ///
 /// Writes DIR/check.json, DIR/check.md and DIR/check_frc.{svg,png}. Exit 0 if every row
 /// passes, 1 if any fails, 2 on bad input, 3 if a solver could not run.
@@ -160,7 +167,7 @@ pub fn run(args: Args) -> Result<u8, CliError> {
         && let (Some(sw), Some(hb), Some(sh)) = (&report.sweeps, &report.hb, &report.shooting)
     {
         let shoot = CurveOverlay {
-            name: format!("shooting ({} RK4 steps/period)", sh.steps_per_period),
+            name: format!("shooting (RK4, ≤ {} steps/period)", sh.steps_per_period),
             points: sh
                 .points
                 .iter()
