@@ -1206,6 +1206,39 @@ pub fn run_checks(params: &Params, opts: &CheckOptions) -> Result<CheckReport, C
 mod tests {
     use super::*;
 
+    /// The truncation estimate against its closed form: with one stiffness harmonic κ_3 and
+    /// one STE harmonic η_4, H = 2 drops exactly orders 3 and 4, so the estimate is
+    /// F̄ κ_3 / |1 − 9Ω² + 6iζΩ| + η_4 16Ω² / |1 − 16Ω² + 8iζΩ|; with H = 4 nothing is
+    /// dropped (0). Relative agreement to 1e-14 (two terms, rounding only).
+    #[test]
+    fn truncation_estimate_matches_the_dropped_harmonics() {
+        let (zeta, omega, fbar, k3, e4) = (0.05, 0.2, 2.0, 0.1, 0.3);
+        let p = Params {
+            zeta,
+            stiffness: strutt_model::stiffness::MeshStiffness::Fourier {
+                harmonics: vec![strutt_model::params::Harmonic {
+                    order: 3,
+                    amplitude: k3,
+                    phase: 0.0,
+                }],
+            },
+            omega,
+            fbar,
+            ste: vec![strutt_model::params::Harmonic {
+                order: 4,
+                amplitude: e4,
+                phase: 0.0,
+            }],
+            backlash: 0.0,
+        };
+        let kappa = [0.0, 0.0, k3];
+        let d = |k: f64| (1.0 - k * k * omega * omega).hypot(2.0 * zeta * k * omega);
+        let want = fbar * k3 / d(3.0) + e4 * 16.0 * omega * omega / d(4.0);
+        let got = hb_truncation_estimate(&p, &kappa, 2, omega);
+        assert!((got - want).abs() <= 1e-14 * want, "{got} vs {want}");
+        assert_eq!(hb_truncation_estimate(&p, &kappa, 4, omega), 0.0);
+    }
+
     #[test]
     fn check_values_serialize_as_bare_json_and_read_back() {
         // Untagged: a flag is a JSON boolean, a count an integer, a number a float; each
