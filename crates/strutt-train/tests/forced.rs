@@ -1,6 +1,9 @@
 //! The train's periodic forced response against independent references: the old drive's
 //! harmonic balance on a cosine mesh, a fine RK4 integration with Richardson extrapolation
-//! on a rectangular mesh, the single-mesh exact piecewise response, and dense sampling.
+//! on a rectangular mesh, the single-mesh exact piecewise orbit, and dense sampling.
+
+// Matrix code: index loops mirror the formulas.
+#![allow(clippy::needless_range_loop)]
 
 use strutt_model::MeshStiffness;
 use strutt_model::drive::{DriveData, DriveModel, MeshOverride};
@@ -454,6 +457,89 @@ fn rectangular_exact_matches_richardson_rk4() {
             "F{c}: {} vs {}",
             fr[c],
             exact_f[c]
+        );
+    }
+}
+
+/// A one-mesh train between two torque-driven bodies (free rotation left out) reduces to the
+/// single-mesh model x'' + 2ζx' + k(Ωτ) x = F̄ (x = u / 1 m, τ = ω_n t, F̄ = F_m / k_m): the
+/// periodic state at t = 0 equals the single-mesh exact piecewise orbit of strutt-hb
+/// (`PiecewiseMesh::linear_orbit`, an independent 2×2 closed-form flow) to 1e-10.
+#[test]
+fn one_mesh_train_is_the_single_mesh_exact_orbit() {
+    let text = r#"
+[[body]]
+name = "pinion"
+inertia = 3.255e-2
+[[body]]
+name = "gear"
+inertia = 46.101
+[[mesh]]
+name = "m"
+pinion = "pinion"
+gear = "gear"
+pinion_teeth = 24
+gear_teeth = 192
+module_mm = 6
+mesh_stiffness = 1e8
+damping_ratio = 0.05
+stiffness = { kind = "rectangular", contact_ratio = 1.6, stiffness_ratio = 0.7, phase = 0.4 }
+[[torque]]
+name = "drive"
+body = "pinion"
+torque = 500
+[[torque]]
+name = "load"
+body = "gear"
+torque = -4000
+"#;
+    let train: GearTrain = toml::from_str::<strutt_model::train::TrainInput>(text)
+        .unwrap()
+        .build()
+        .unwrap();
+    let mesh = &train.meshes[0];
+    let me = mesh.equivalent_mass(&train.bodies);
+    let wn = (mesh.stiffness_mean / me).sqrt();
+    let fm = 500.0 / mesh.r_p;
+    for rpm in [30.0, 200.0, 900.0] {
+        let omega = train.scales().omega_from_rpm(rpm);
+        let params = strutt_model::Params {
+            zeta: mesh.damping_ratio,
+            stiffness: mesh.shape.clone(),
+            omega,
+            fbar: fm / mesh.stiffness_mean,
+            ste: vec![],
+            backlash: 0.0,
+        };
+        let pm = strutt_hb::piecewise::PiecewiseMesh::new(&params).unwrap();
+        let x0 = pm.linear_orbit(omega).unwrap();
+        let case = LoadCase {
+            torque: train.constant_torque(0.0),
+            kinematic: true,
+        };
+        let orbit = PeriodicOrbit::solve(
+            &train,
+            rpm,
+            &[ContactState::Contact],
+            &[case],
+            &ForcedOptions::default(),
+        )
+        .unwrap();
+        let u = orbit.value(Quantity::MeshDeflection(0), &[1.0], 0.0);
+        let f = orbit.value(Quantity::MeshForce(0), &[1.0], 0.0);
+        let k0 = train.mesh_stiffness_at(0, rpm, 0.0);
+        let du = (f - k0 * u) / mesh.damping;
+        assert!(
+            (u - x0[0]).abs() <= 1e-10 * x0[0].abs(),
+            "{rpm}: u {u} vs {}",
+            x0[0]
+        );
+        let scale = x0[1].abs().max(1e-3 * x0[0].abs());
+        assert!(
+            (du / wn - x0[1]).abs() <= 1e-8 * scale,
+            "{rpm}: u' {} vs {}",
+            du / wn,
+            x0[1]
         );
     }
 }
