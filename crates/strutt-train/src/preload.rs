@@ -35,8 +35,10 @@ use serde::{Deserialize, Serialize};
 use strutt_model::train::GearTrain;
 use strutt_model::train::statics::ContactState;
 
-/// Default relative tolerance of the band edges (in speed).
-pub const EDGE_TOLERANCE: f64 = 1e-9;
+/// Default relative tolerance of the band edges (in speed): 1e-12, well inside the 1e-9
+/// asked, because the required pre-load just outside a band can be steep (hundreds of N m
+/// per rpm), and the largest required is often there.
+pub const EDGE_TOLERANCE: f64 = 1e-12;
 /// Golden-section iterations at most for the largest required pre-load between two grid
 /// points: 0.618⁶⁰ ≈ 3e-13 of the bracket.
 const GOLDEN_ITERS: usize = 60;
@@ -165,7 +167,7 @@ impl SpeedPreload {
 pub struct PreloadOptions {
     /// Options of the periodic solve.
     pub forced: ForcedOptions,
-    /// Relative tolerance of band edges in speed (default 1e-9).
+    /// Relative tolerance of band edges in speed (default 1e-12).
     pub edge_tolerance: f64,
     /// How many of the highest local maxima of the grid are refined by golden section
     /// (default 4).
