@@ -57,9 +57,6 @@ pub const MAX_FLOPS: f64 = 5e11;
 /// Multiplier range (max |μ| / min |μ|) up to which the Liouville residual is measured on the
 /// period's monodromy; beyond it on the product of the segment determinants.
 pub const LIOUVILLE_RANGE: f64 = 1e6;
-/// Multipliers below this fraction of ρ get the cluster bound without an inverse iteration
-/// (they cannot reach ρ unless every multiplier is uncertain).
-const NEGLIGIBLE_MODULUS: f64 = 0.5;
 /// Relative shift of the inverse iteration off the computed eigenvalue.
 const INVERSE_SHIFT: f64 = 1e-13;
 /// Average Taylor order assumed by the work estimate.
@@ -543,8 +540,12 @@ fn spectrum(
             .map_err(|message| FloquetTrainError::Eigen { n: m, message })?;
     }
     ws.have_mu = false;
-    ws.mu
-        .sort_by(|a, b| b.norm().total_cmp(&a.norm()).then(b.im.total_cmp(&a.im)));
+    // |μ|² orders as |μ| (no square roots in the comparisons).
+    ws.mu.sort_by(|a, b| {
+        b.norm_sqr()
+            .total_cmp(&a.norm_sqr())
+            .then(b.im.total_cmp(&a.im))
+    });
     let det_y = dense::det(&ws.phi, m, &mut ws.rtmp);
     let range = ws.mu[0].norm() / ws.mu[m - 1].norm();
     let (liouville_residual, liouville_basis) = if range.is_nan() || range >= LIOUVILLE_RANGE {
@@ -556,8 +557,10 @@ fn spectrum(
     let fro = ws.phi.iter().map(|v| v * v).sum::<f64>().sqrt();
     let eta = eps * fro;
     let rho_y = ws.mu[0].norm();
-    // Cluster radius: multipliers closer than this can collide under the perturbation.
-    let radius = 2.0 * (eta * fro).sqrt();
+    // Cluster radius: multipliers closer than this can collide under the perturbation,
+    // 2 sqrt(η ‖Φ‖) = 2 ‖Φ‖ sqrt(ε) (written so that a large ‖Φ_y‖ — the damping shift
+    // e^{σT} of a long period — does not overflow).
+    let radius = 2.0 * fro * eps.sqrt();
     ws.delta.clear();
     ws.delta.resize(m, 0.0);
     if ws.lu.is_none() {
@@ -572,10 +575,15 @@ fn spectrum(
         let k = ws
             .mu
             .iter()
-            .filter(|z| (*z - mu).norm() <= radius)
+            .filter(|z| (*z - mu).norm_sqr() <= radius * radius)
             .count()
             .max(2) as i32;
-        ws.delta[i] = (eta * fro.powi(k - 1)).powf(1.0 / f64::from(k));
+        // (η ‖Φ‖^{k−1})^{1/k} = ‖Φ‖ ε^{1/k}, without the overflow of ‖Φ‖^k.
+        ws.delta[i] = if k == 2 {
+            fro * eps.sqrt()
+        } else {
+            fro * eps.powf(1.0 / f64::from(k))
+        };
     }
     // The first-order bound κ(μ) η where it can matter: the dominant multiplier (its
     // conjugate shares κ), and any other whose cluster bound could reach ρ_y + δ_0. A
@@ -583,7 +591,11 @@ fn spectrum(
     let mut hi0 = f64::INFINITY;
     for i in 0..m {
         let mu = ws.mu[i];
-        if i > 0 && (mu.norm() + ws.delta[i] <= hi0 || mu.norm() < NEGLIGIBLE_MODULUS * rho_y) {
+        // A small multiplier is skipped only when its cluster bound cannot reach ρ_y + δ_0:
+        // on a long period with strongly non-proportional damping Φ_y is far from normal
+        // (‖Φ_y‖ ≫ ρ_y) and the cluster bound of a tiny, isolated multiplier can exceed ρ_y;
+        // its first-order bound κη is then the one that applies.
+        if i > 0 && mu.norm() + ws.delta[i] <= hi0 {
             continue;
         }
         if i == 1 && mu == ws.mu[0].conj() {
