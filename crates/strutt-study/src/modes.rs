@@ -26,7 +26,7 @@ use strutt_model::train::GearTrain;
 use strutt_model::train::linalg::dot;
 use strutt_model::train::modes::{TrainMode, modes};
 use strutt_model::train::statics::TrainStatics;
-use strutt_train::modal::modal_damping;
+use strutt_train::floquet::{FloquetSystem, modal_damping};
 
 /// Highest harmonic order of the ranked resonances.
 pub const MAX_ORDER: u32 = 64;
@@ -130,7 +130,9 @@ pub fn modes_study(
     let engaged = case.statics.engaged();
     let n = train.dof();
     let ms = modes(train, &engaged);
-    let damp = modal_damping(train, &engaged).map_err(StudyError::Numerical)?;
+    let sys = FloquetSystem::with_engaged(train, &engaged)
+        .map_err(|e| StudyError::Numerical(e.to_string()))?;
+    let damp = modal_damping(&sys).map_err(|e| StudyError::Numerical(e.to_string()))?;
     if damp.len() != ms.len() {
         return Err(StudyError::Numerical(format!(
             "{} damped modes for {} undamped ones",
@@ -143,7 +145,7 @@ pub fn modes_study(
         .zip(&damp)
         .map(|(m, d)| ModeRow {
             mode: m.clone(),
-            damping_ratio: d.damping_ratio,
+            damping_ratio: d.zeta,
         })
         .collect();
     // Meshes grouped by frequency (cycles per input revolution): only meshes at one
