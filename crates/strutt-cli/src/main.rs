@@ -64,7 +64,7 @@ enum Command {
     /// Floquet multipliers, verdict and margin at one operating point.
     Floquet(cmd::floquet::Args),
     /// Stability map over two parameters (default Ω × κ) with traced tongue boundaries.
-    Map(cmd::map::Args),
+    Map(Box<cmd::map::Args>),
     /// Periodic steady-state response at one operating point (harmonic balance).
     Response(cmd::response::Args),
     /// Frequency-response curve by pseudo-arclength continuation.
@@ -142,7 +142,7 @@ fn main() -> ExitCode {
         Command::Params(a) => cmd::params::run(a),
         Command::Simulate(a) => cmd::simulate::run(a),
         Command::Floquet(a) => cmd::floquet::run(a),
-        Command::Map(a) => cmd::map::run(a),
+        Command::Map(a) => cmd::map::run(*a),
         Command::Response(a) => cmd::response::run(a),
         Command::Frc(a) => cmd::frc::run(a),
         Command::Sweep(a) => cmd::sweep::run(a),

@@ -273,7 +273,7 @@ pub fn map_study(
         .into());
     }
     for w in rpm.windows(2) {
-        if !(w[1] > w[0]) {
+        if w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater) {
             return Err(ModelError::range("--rpm", w[1], "strictly increasing speeds").into());
         }
     }

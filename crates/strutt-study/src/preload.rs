@@ -72,7 +72,7 @@ pub fn preload_study(
         return Err(ModelError::range("--rpm", 0.0, "at least one speed").into());
     }
     for w in rpms.windows(2) {
-        if !(w[1] > w[0]) {
+        if w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater) {
             return Err(ModelError::range("--rpm", w[1], "strictly increasing speeds").into());
         }
     }

@@ -851,21 +851,29 @@ fn work_guards() {
 }
 
 /// Modal damping: the one-mesh train's only mode has exactly the mesh's damping ratio
-/// (ζ = c / (2 sqrt(k̄ m_e)), 1e-12); on the drive the ratios equal those of the crate's
-/// `modal` module (an independent match by frequency rank) to 1e-10, with the undamped
-/// frequencies of the model's modes.
+/// (ζ = c / (2 sqrt(k̄ m_e)), 1e-12); on the drive with stiffness-proportional damping
+/// (c = α k for every mesh and spring, so C = α K̄) every mode has the closed form
+/// ζ_i = α ω_i / 2 (1e-10), and each eigenvector matches one undamped mode.
 #[test]
 fn modal_damping_ratios() {
     let case = dual_case();
     let eng = case.engaged();
-    let t = GearTrain::from_drive(&case.model);
+    let mut t = GearTrain::from_drive(&case.model);
+    let alpha = 2e-5;
+    for m in &mut t.meshes {
+        m.damping = alpha * m.stiffness_mean;
+    }
+    for s in &mut t.springs {
+        s.damping = alpha * s.stiffness;
+    }
     let sys = FloquetSystem::with_engaged(&t, &eng).unwrap();
-    let mine = strutt_train::floquet::modal_damping(&sys).unwrap();
-    let other = strutt_train::modal::modal_damping(&t, &eng).unwrap();
-    assert_eq!(mine.len(), other.len());
-    for (a, b) in mine.iter().zip(&other) {
-        assert!((a.zeta - b.damping_ratio).abs() < 1e-10, "{a:?} vs {b:?}");
-        assert!(a.match_share > 0.5);
+    let md = strutt_train::floquet::modal_damping(&sys).unwrap();
+    assert_eq!(md.len(), 3);
+    for (i, a) in md.iter().enumerate() {
+        let want = alpha * 2.0 * PI * sys.modes[i].frequency_hz / 2.0;
+        assert_eq!(a.mode, i);
+        assert!((a.zeta - want).abs() < 1e-10, "{a:?} vs {want}");
+        assert!(a.match_share > 1.0 - 1e-9, "{a:?}");
     }
     let text = r#"
 [[body]]

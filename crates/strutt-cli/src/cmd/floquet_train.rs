@@ -40,7 +40,7 @@ pub fn run(
     let case = TrainCase::load(path)?;
     let r = floquet_study(&case, args.rpm, &opts)?;
     let bound = LIOUVILLE_FACTOR * opts.tolerance;
-    if !(r.liouville_residual <= bound) {
+    if r.liouville_residual.is_nan() || r.liouville_residual > bound {
         return Err(CliError::Numerical(format!(
             "the Liouville check failed: |det Φ / exp(−T tr Ĉ) − 1| = {} > {} (1e3 × tolerance); the multipliers are not trustworthy at {} rpm",
             sig4(r.liouville_residual),

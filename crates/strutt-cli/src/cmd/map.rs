@@ -513,10 +513,10 @@ pub fn run(args: Args) -> Result<u8, CliError> {
         }
         return crate::cmd::map_train::run(crate::cmd::map_train::TrainMapArgs {
             case: args.case.clone().expect("a train case has a path"),
-            rpm: args.rpm.clone(),
-            mesh_phase: args.mesh_phase.clone(),
-            variation: args.variation.clone(),
-            spring_stiffness: args.spring_stiffness.clone(),
+            rpm: args.rpm,
+            mesh_phase: args.mesh_phase,
+            variation: args.variation,
+            spring_stiffness: args.spring_stiffness,
             mesh: args.mesh.clone(),
             spring: args.spring.clone(),
             tolerance: args.tolerance,

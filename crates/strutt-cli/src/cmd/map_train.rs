@@ -120,7 +120,7 @@ pub fn run(a: TrainMapArgs) -> Result<u8, CliError> {
             values(ax, "--spring-stiffness", false)?,
         )
     } else {
-        let ax = a.mesh_phase.clone().unwrap_or(Axis {
+        let ax = a.mesh_phase.unwrap_or(Axis {
             min: 0.0,
             max: 1.0,
             n: 100,
@@ -133,7 +133,7 @@ pub fn run(a: TrainMapArgs) -> Result<u8, CliError> {
         )
     };
     let rpm_axis = match (&a.rpm, case.rpm_range) {
-        (Some(ax), _) => ax.clone(),
+        (Some(ax), _) => *ax,
         (None, Some([lo, hi])) => Axis {
             min: lo,
             max: hi,
@@ -161,7 +161,7 @@ pub fn run(a: TrainMapArgs) -> Result<u8, CliError> {
     let map = strutt_map::in_pool(a.threads, || map_study(&case, &rpm, parameter, &ys, &opts))
         .map_err(|e| CliError::Input(e.to_string()))??;
     let limit = crate::cmd::floquet_train::LIOUVILLE_FACTOR * tolerance;
-    if !(map.liouville_residual_max <= limit) {
+    if map.liouville_residual_max.is_nan() || map.liouville_residual_max > limit {
         return Err(CliError::Numerical(format!(
             "Liouville check failed: max residual {:.3e} > {limit:.1e} (1e3 × tolerance); nothing written",
             map.liouville_residual_max
