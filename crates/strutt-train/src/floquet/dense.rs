@@ -253,7 +253,9 @@ mod tests {
         let mut lu = ShiftedLu::new();
         lu.factor(&a, 2, Complex64::new(2.0 + 1e-12, 0.0), 1e-300);
         let mut tmp = Vec::new();
-        let mut x = vec![Complex64::new(1.0, 0.0); 2];
+        // The start of the production code, (1, 0.1i): (1, 1) would be exactly the right
+        // eigenvector of λ = 3, which inverse iteration at λ ≈ 2 can never leave.
+        let mut x = vec![Complex64::new(1.0, 0.0), Complex64::new(1.0, 0.1)];
         let mut y = x.clone();
         for _ in 0..2 {
             lu.solve(&mut x, &mut tmp);
