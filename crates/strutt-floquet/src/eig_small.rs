@@ -10,6 +10,7 @@
 //! `strutt floquet` keeps faer (`analyze_drive`); the map kernel's multipliers are tested
 //! against faer's to 1e-12 relative to ρ (`tests/drive_kernel.rs`), and a matrix on which
 //! the iteration does not converge (30 iterations for one eigenvalue) is handed to faer.
+//! Public: the gear-train Floquet kernel (`strutt-train`) uses the same solver.
 
 // Matrix code: index loops mirror the algorithm.
 #![allow(clippy::needless_range_loop)]
@@ -21,7 +22,7 @@ const MAX_ITS: usize = 30;
 
 /// Eigenvalues of `a` (row-major, unsorted), or `None` when the QR iteration does not
 /// converge, or a value is not finite.
-pub(crate) fn eigenvalues<const N: usize>(a: &[[f64; N]; N]) -> Option<[Complex64; N]> {
+pub fn eigenvalues<const N: usize>(a: &[[f64; N]; N]) -> Option<[Complex64; N]> {
     let mut h = *a;
     hessenberg(&mut h);
     let (wr, wi) = hqr(&mut h)?;

@@ -32,7 +32,7 @@
 
 mod dense;
 pub mod drive;
-mod eig_small;
+pub mod eig_small;
 mod error;
 mod hill;
 mod options;

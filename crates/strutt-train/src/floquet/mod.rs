@@ -31,7 +31,8 @@
 
 mod damping;
 mod dense;
-mod eig_small;
+/// The fixed-size Francis QR of the old drive kernel, shared (one copy in the workspace).
+use strutt_floquet::eig_small;
 mod kernel;
 mod segments;
 pub mod system;
