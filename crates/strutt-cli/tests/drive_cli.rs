@@ -10,7 +10,7 @@ fn variant(name: &str, from: &str, to: &str) -> PathBuf {
 
 #[test]
 fn modes_of_the_shipped_drive() {
-    // design.md §8: ≈128 Hz and a close pair ≈863 / 872 Hz (three significant figures: 0.5 %).
+    // docs/theory.md §5: ≈128 Hz and a close pair ≈863 / 872 Hz (three significant figures: 0.5 %).
     let v = json(&["modes", CASE, "--json"]);
     let modes = v["modes"].as_array().unwrap();
     assert_eq!(modes.len(), 3);

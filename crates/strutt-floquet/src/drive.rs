@@ -1,4 +1,4 @@
-//! Floquet stability of the whole drive (design.md §8): the 3-DOF linear periodic system
+//! Floquet stability of the whole drive (docs/theory.md §5): the 3-DOF linear periodic system
 //! x'' + Ĉ x' + K̂(τ) x = 0 of [`strutt_model::DriveSystem`] (state (x, x') ∈ R⁶,
 //! x = M^{1/2} q, τ = ω_n t, period T = 2π/Ω).
 //!

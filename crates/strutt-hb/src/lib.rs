@@ -1,5 +1,5 @@
 //! strutt-hb — periodic steady states of the gear mesh by harmonic balance, and their
-//! frequency-response curves by pseudo-arclength continuation (design.md §3).
+//! frequency-response curves by pseudo-arclength continuation (docs/theory.md §3).
 //!
 //! - [`balance`]: the residual R(z, Ω) of x'' + 2ζx' + k(τ) f(x) = F̄ + Σ η_n n²Ω² sin(nΩτ + ψ_n)
 //!   projected on H harmonics, with the dead zone integrated exactly between the located

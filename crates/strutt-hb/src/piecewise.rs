@@ -1,5 +1,5 @@
 //! Exact periodic orbits of piecewise-linear meshes by shooting on the closed-form flow
-//! (design.md §3, §7).
+//! (docs/theory.md §3).
 //!
 //! With a piecewise-constant stiffness (the rectangular spur mesh, or a constant one) and the
 //! dead zone f, the equation x'' + 2ζx' + k(Ωτ) f(x) = F̄ + Σ η_n n²Ω² sin(nΩτ + ψ_n) is, between

@@ -1,4 +1,4 @@
-//! The whole-drive section of the design report (cases with `[drive]`, design.md §8):
+//! The whole-drive section of the design report (cases with `[drive]`, docs/theory.md §5):
 //! statics and contact state, the modes at mean stiffness, the resonance speeds inside the
 //! operating range, a Campbell diagram, the Floquet verdict at the operating point, the
 //! (speed, mesh phase γ) stability map over the operating range with its refined
