@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """The vectorized-numpy RK4 (rpm, mesh phase) stability map of the whole drive.
 
-The drive of design.md section 8 (two pinions phi_A, phi_B on one bull gear phi_G, worm
+The drive of docs/theory.md section 8 (two pinions phi_A, phi_B on one bull gear phi_G, worm
 springs, two cosine meshes, mesh B lagging mesh A by gamma mesh cycles), in the same
 non-dimensional mass-normalised form strutt uses: x = M^(1/2) q, tau = omega_n t (omega_n of
 mesh A alone), x'' + C x' + K(tau) x = 0 with

@@ -1,6 +1,6 @@
 //! The only module of the crate that calls faer: dense LU with partial pivoting on a
 //! reusable workspace, always with `Par::Seq` (parallelism lives at the sweep level only,
-//! design.md §6). Harmonic-balance systems are small (2H + 1 ≤ a few hundred unknowns), so
+//! docs/theory.md §6). Harmonic-balance systems are small (2H + 1 ≤ a few hundred unknowns), so
 //! the dense factorisation of the banded matrix costs microseconds; the band structure is
 //! exploited when the matrix is assembled.
 

@@ -1,4 +1,4 @@
-//! All faer calls of the crate (design.md §7: pin faer, keep its calls in one module).
+//! All faer calls of the crate (pin faer, keep its calls in one module).
 //! Sequential (`Par::Seq`): callers parallelise at the sweep level.
 
 use faer::diag::Diag;

@@ -3,7 +3,7 @@
 //!
 //! Damping shift (exact): x = e^{−ζτ} y turns the mesh equation into
 //! y'' + (k(τ) − ζ²) y = 0, and (x, x') = e^{−ζτ} M (y, y') with M = [[1, 0], [−ζ, 1]], so
-//! Φ_x(T) = e^{−ζT} M Φ_y(T) M⁻¹ (design.md §2). The Hill problem is conservative
+//! Φ_x(T) = e^{−ζT} M Φ_y(T) M⁻¹ (docs/theory.md §2). The Hill problem is conservative
 //! (det Φ_y = 1), so its entries are O(1)-scaled even where e^{−ζT} is tiny, and relative
 //! accuracy of μ_x = e^{−ζT} μ_y follows from that of μ_y.
 //!

@@ -5,7 +5,7 @@
 //! multipliers μ, must all lie inside the unit circle (ρ = max |μ| < 1). For this 2×2 system
 //! det Φ = e^{−2ζT} (Liouville), so stability is |tr Φ| < 1 + det Φ and is lost only through
 //! μ = −1 (flip, period-2T response, odd tongues Ω ≈ 2/n) or μ = +1 (divergence, even
-//! tongues). See design.md §2.
+//! tongues). See docs/theory.md §2.
 //!
 //! Method ([`Method::HighOrder`], the default):
 //! 1. exact damping shift x = e^{−ζτ} y to the Hill equation y'' + (k − ζ²) y = 0
@@ -24,7 +24,7 @@
 //! separation), [`analyze_monodromy`] (verdict for a monodromy computed elsewhere, any N),
 //! [`monodromy`] (generic N-dimensional monodromy).
 //!
-//! The whole drive (two pinions on one bull gear, design.md §8): [`drive`] — the 6×6
+//! The whole drive (two pinions on one bull gear, docs/theory.md §5): [`drive`] — the 6×6
 //! monodromy by an N-DOF Taylor recurrence with an exact scalar damping shift and exact
 //! exponentials on constant pieces ([`drive_monodromy`]), the classic-RK4 cross-check
 //! ([`drive_monodromy_rk4`]), and [`analyze_drive`] (multipliers by faer, flip / divergence /

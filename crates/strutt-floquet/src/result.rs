@@ -201,7 +201,7 @@ pub struct FloquetResult {
 
 /// Boundary functions (g₊, g₋) = (tr − (1 + det), tr + (1 + det)) of a 2×2 monodromy:
 /// g₊ = 0 ↔ μ = +1, g₋ = 0 ↔ μ = −1; stable ⇔ g₊ < 0 < g₋ (i.e. |tr| < 1 + det).
-/// Smooth in the parameters, unlike ρ (design.md §2).
+/// Smooth in the parameters, unlike ρ (docs/theory.md §2).
 #[inline]
 pub fn boundary_functions(trace: f64, det: f64) -> (f64, f64) {
     let s = 1.0 + det;

@@ -1,4 +1,4 @@
-//! The whole drive's Floquet solver against independent references (design.md §8).
+//! The whole drive's Floquet solver against independent references (docs/theory.md §5).
 //!
 //! References and tolerances:
 //! - reduction to the single mesh (no mesh B, k_w = 0, torque-driven pinion): the drive's

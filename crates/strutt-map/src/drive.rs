@@ -1,4 +1,4 @@
-//! Stability maps of the whole drive (design.md §8): a grid over the mesh-frequency ratio Ω
+//! Stability maps of the whole drive (docs/theory.md §5): a grid over the mesh-frequency ratio Ω
 //! (pinion speed) × one of κ (cosine meshes), the mesh phase γ, or the worm stiffness k_w;
 //! at every point the drive's Floquet solver ([`strutt_floquet::analyze_drive`]: Taylor
 //! monodromy, one eigen-solve) gives ρ, the instability type and the tongue.

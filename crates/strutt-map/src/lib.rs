@@ -3,7 +3,7 @@
 //! A map is a grid over Ω × κ (cosine stiffness k = 1 + κ cos Ωτ) or Ω × ζ; at every
 //! point the Floquet solver gives tr Φ(T) and det Φ(T) of the monodromy of
 //! x'' + 2ζx' + k(Ωτ) x = 0, whence the multipliers μ = (tr ± sqrt(tr² − 4 det)) / 2, the
-//! spectral radius ρ and the verdict (stable iff |tr Φ| < 1 + det Φ, design.md §2).
+//! spectral radius ρ and the verdict (stable iff |tr Φ| < 1 + det Φ, docs/theory.md §2).
 //!
 //! - [`raster`]: the grid, parallel over Ω rows with rayon, results in index order, so a
 //!   map is bitwise identical for any thread count. The memory estimate is checked before
@@ -14,7 +14,7 @@
 //! - [`compute`]: both; [`json`]: the streamed map file; [`chart`]: chart descriptions for
 //!   `strutt-plot` (heat map of the Floquet exponent, boundaries, labels, Ince–Strutt pair).
 //!
-//! - [`drive`]: maps of the whole drive (two meshes, design.md §8) over speed × κ, mesh
+//! - [`drive`]: maps of the whole drive (two meshes, docs/theory.md §5) over speed × κ, mesh
 //!   phase γ or worm stiffness, with the γ ↔ 1 − γ mirror and boundaries refined in speed.
 //!
 //! Forcing and backlash do not enter: the map is the stability of the zero-backlash linear

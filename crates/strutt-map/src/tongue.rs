@@ -1,6 +1,6 @@
 //! Tongue boundaries traced as curves: zeros of the smooth boundary functions
 //! g₊ = tr Φ − (1 + det Φ) (μ = +1) and g₋ = tr Φ + (1 + det Φ) (μ = −1), not of ρ − 1,
-//! which has a kink where the multipliers collide (design.md §2).
+//! which has a kink where the multipliers collide (docs/theory.md §2).
 //!
 //! Tongue n grows from Ω = 2/n at κ = 0. With h_n = (1 + det Φ) + s_n tr Φ, s_n = +1 for
 //! odd n (h = g₋, flip, μ = −1) and s_n = −1 for even n (h = −g₊, divergence, μ = +1), the

@@ -49,7 +49,7 @@ pub struct CaseFile {
     pub gear: Option<GearData>,
     /// Non-dimensional parameters.
     pub model: Option<ModelBlock>,
-    /// The whole drive: two pre-loaded pinions on one bull gear (design.md §8).
+    /// The whole drive: two pre-loaded pinions on one bull gear (docs/theory.md §5).
     pub drive: Option<crate::drive::DriveData>,
     /// Any gear train: bodies, meshes, springs, torques, pre-load ([`crate::train`]).
     pub train: Option<crate::train::TrainInput>,

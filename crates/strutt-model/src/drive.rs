@@ -1,4 +1,4 @@
-//! The whole drive (design.md §8): two pinions pre-loaded against opposite flanks of one bull
+//! The whole drive (docs/theory.md §5): two pinions pre-loaded against opposite flanks of one bull
 //! gear, each held by its own worm stage.
 //!
 //! Coordinates q = (φ_A, φ_B, φ_G): rotations of pinion A, pinion B and the bull gear away from
@@ -25,7 +25,7 @@
 //!
 //! k̂_c is the mean-1 stiffness shape of `[gear]` ([`MeshStiffness`]); mesh B lags mesh A by
 //! the mesh phase γ (a fraction of a mesh cycle), the same shift applies to its STE.
-//! Damping ratios: c_m = 2 ζ_m sqrt(k_m m_e) (m_e of one mesh, design.md §1) and
+//! Damping ratios: c_m = 2 ζ_m sqrt(k_m m_e) (m_e of one mesh, docs/theory.md §1) and
 //! c_w = 2 ζ_w sqrt(k_w I_pinion).
 //!
 //! Non-dimensional form used by the Floquet solver ([`DriveSystem`]): τ = ω_n t with ω_n the
@@ -1495,7 +1495,7 @@ mod tests {
 
     #[test]
     fn article_modes_match_design_notes() {
-        // design.md §8: ≈128 Hz (bull gear) and a close pair ≈863 / 872 Hz. The published
+        // docs/theory.md §5: ≈128 Hz (bull gear) and a close pair ≈863 / 872 Hz. The published
         // figures have three significant digits: tolerance 0.5 %.
         let d = article().build().unwrap();
         let m = d.modes([true, true]);
@@ -1522,7 +1522,7 @@ mod tests {
 
     #[test]
     fn statics_symmetric_and_release_load() {
-        // design.md §8: F_A = F_pre + T_L/(2R_G), F_B = F_pre − T_L/(2R_G); mesh B lets go
+        // docs/theory.md §5: F_A = F_pre + T_L/(2R_G), F_B = F_pre − T_L/(2R_G); mesh B lets go
         // at T_L = 2 R_G F_pre. Exact linear algebra: tolerance 1e-9 relative.
         let mut data = article();
         data.load_torque = 400.0;

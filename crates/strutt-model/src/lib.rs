@@ -1,6 +1,6 @@
 //! strutt-model — the gear-mesh model of strutt.
 //!
-//! Non-dimensional equation of the dynamic transmission error x(τ) (design.md §1):
+//! Non-dimensional equation of the dynamic transmission error x(τ) (docs/theory.md §1):
 //!
 //! ```text
 //! x'' + 2ζ x' + k(τ) f(x) = F̄ + Σ_n η_n n² Ω² sin(nΩτ + ψ_n)

@@ -1,4 +1,4 @@
-//! Physical gear data → non-dimensional parameters (design.md §1).
+//! Physical gear data → non-dimensional parameters (docs/theory.md §1).
 //!
 //! r_i = m Z_i cos α / 2 (base radii), m_e = I1 I2 / (I1 r2² + I2 r1²), ω_n = sqrt(k_m / m_e),
 //! ω_e = Z1 Ω1 (mesh frequency), Ω = ω_e / ω_n, F_m = T1 / r1, ζ = c / (2 m_e ω_n),
@@ -606,7 +606,7 @@ mod tests {
 
     #[test]
     fn article_gear_data_gives_published_mass_and_frequency() {
-        // design.md §1: m_e ≈ 6.80 kg, ω_n ≈ 3.83e3 rad/s (≈ 610 Hz). The published values
+        // docs/theory.md §1: m_e ≈ 6.80 kg, ω_n ≈ 3.83e3 rad/s (≈ 610 Hz). The published values
         // carry three significant figures, hence the 0.5 % tolerance.
         let c = GearData::article().conversion();
         assert!(
@@ -618,7 +618,7 @@ mod tests {
         assert!((c.natural_hz() / 610.0 - 1.0).abs() < 5e-3);
         // Base radii: r = m Z cos 20° / 2.
         assert!((c.r1 - 0.5 * 0.006 * 24.0 * 20f64.to_radians().cos()).abs() < 1e-15);
-        // Ω = 0.043 is a slow drive: pinion ≈ 66 rpm (design.md).
+        // Ω = 0.043 is a slow drive: pinion ≈ 66 rpm (docs/theory.md).
         let rpm = c.rpm_from_omega(0.043);
         assert!((rpm - 65.6).abs() < 0.5, "{rpm}");
         assert!((c.omega_from_rpm(rpm) - 0.043).abs() < 1e-15);

@@ -1,4 +1,4 @@
-//! The physical view of a result (design.md §7): what a gear designer reads.
+//! The physical view of a result (docs/theory.md): what a gear designer reads.
 //!
 //! For a case with gear data and a length scale l_c:
 //!
@@ -290,7 +290,7 @@ mod tests {
         assert_eq!(sig(5040.842, 3), "5040");
     }
 
-    /// The spur_19_87 case by hand (design.md §1, §7): r1 = m Z1 cos α / 2 =
+    /// The spur_19_87 case by hand (docs/theory.md §1, §7): r1 = m Z1 cos α / 2 =
     /// 0.004·19·cos 20°/2 = 0.0357083 m, F_m = 180 / r1 = 5040.84 N,
     /// l_c = F_m / k_m = 5040.84 / 2.9e8 = 17.3822 µm.
     fn spur() -> (Conversion, Params) {

@@ -1,4 +1,4 @@
-//! The nonlinear whole drive with one-sided contact at both meshes (design.md §8, issue 12),
+//! The nonlinear whole drive with one-sided contact at both meshes (docs/theory.md §5, issue 12),
 //! in the time domain with the workspace's classic RK4 ([`strutt_ode::Rk4`]).
 //!
 //! ```text

@@ -1,5 +1,5 @@
 //! Forced periodic response of the whole drive with both meshes in contact, and pre-load
-//! sizing from superposition (design.md §8, issue 12).
+//! sizing from superposition (docs/theory.md §5, issue 12).
 //!
 //! With both meshes in working-flank contact the drive is the linear periodic system
 //! `M q'' + C q' + K(t) q = Q(t)` of [`strutt_model::drive`], and its forcing is linear in
@@ -1098,7 +1098,7 @@ pub fn orbit_stability(
 }
 
 /// The forced response of the drive at its pre-load in the contact state its statics give
-/// (design.md §8, issue 11): both meshes when the pre-load holds the load, else the meshes
+/// (docs/theory.md §5, issue 11): both meshes when the pre-load holds the load, else the meshes
 /// in contact at rest (an open mesh carries nothing). `required` is always the pre-load
 /// that keeps both meshes closed, from the both-closed drive (superposition). The orbit's
 /// Floquet stability is attached. Every error names the speed.

@@ -1,4 +1,4 @@
-//! strutt-sim — the time-domain cross-checker (design.md §4).
+//! strutt-sim — the time-domain cross-checker (docs/theory.md §4).
 //!
 //! The source article's own method, classic fixed-step RK4 (`strutt_ode::Rk4`, with kink
 //! location for backlash), used to produce time histories and their metrics, and to

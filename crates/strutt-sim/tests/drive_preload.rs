@@ -20,7 +20,7 @@ fn min_fb(model: &DriveModel, rpm: f64, opts: &PeriodicOptions) -> f64 {
 
 #[test]
 fn statics_force_difference_and_release_load() {
-    // design.md §8, both meshes in contact at mean stiffness: F_A − F_B = T_L / R_G and, for
+    // docs/theory.md §5, both meshes in contact at mean stiffness: F_A − F_B = T_L / R_G and, for
     // symmetric chains, F_B = F_pre − T_L/(2 R_G), so mesh B opens at T_L = 2 R_G F_pre.
     // Exact linear algebra: 1e-10 relative.
     let m = shipped();
