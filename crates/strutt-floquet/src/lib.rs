@@ -89,7 +89,9 @@ pub fn map_point(params: &Params, opts: &FloquetOptions) -> MapPoint {
         Method::HighOrder => {
             let h = hill::hill_monodromy(params, opts, &[]);
             let e = (-params.zeta * params.period()).exp();
-            (e * h.tr_y, e * e * h.det_y, h.residual, h.det_condition)
+            // tr Φ_x = e^{L − ζT} tr Φ̃_y (L = 0 unless the Hill product was rescaled).
+            let et = (h.log_scale - params.zeta * params.period()).exp();
+            (et * h.tr_y, e * e * h.det_y, h.residual, h.det_condition)
         }
         Method::Rk4 => {
             let (phi, _) = rk4path::rk4_monodromy(params, opts, &[]);
@@ -142,7 +144,8 @@ pub fn trace_det(params: &Params, opts: &FloquetOptions) -> (f64, f64) {
         Method::HighOrder => {
             let h = hill::hill_monodromy(params, opts, &[]);
             let e = (-params.zeta * params.period()).exp();
-            (e * h.tr_y, e * e * h.det_y)
+            let et = (h.log_scale - params.zeta * params.period()).exp();
+            (et * h.tr_y, e * e * h.det_y)
         }
         Method::Rk4 => {
             let (phi, _) = rk4path::rk4_monodromy(params, opts, &[]);
@@ -182,11 +185,12 @@ pub fn analyze_hill_pieces(
             if !(h.tr_y.is_finite() && h.phi_y.iter().flatten().all(|v| v.is_finite())) {
                 return Err(non_finite("Hill monodromy overflowed"));
             }
-            let phi = hill::unshift(&h.phi_y, zeta, period);
+            let phi = hill::unshift(&h.phi_y, zeta, period, h.log_scale);
             result::result_2x2(
                 phi,
                 h.tr_y,
                 h.det_y,
+                h.log_scale,
                 zeta,
                 period,
                 h.residual,
@@ -205,7 +209,7 @@ pub fn analyze_hill_pieces(
             // Liouville: det Φ = exp(∫ tr A) = exp(−2ζT).
             let residual = (det / (-2.0 * zeta * period).exp() - 1.0).abs();
             let cond = hill::det_condition(&phi, (-2.0 * zeta * period).exp());
-            result::result_2x2(phi, tr, det, 0.0, period, residual, cond, steps, *opts)
+            result::result_2x2(phi, tr, det, 0.0, 0.0, period, residual, cond, steps, *opts)
         }
     };
     check_result(params, res)

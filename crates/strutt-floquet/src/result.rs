@@ -262,13 +262,15 @@ fn exponent(ln_abs: f64, mu: Complex64, period: f64) -> Complex64 {
 }
 
 /// Assemble the result of a 2×2 monodromy whose multipliers are those of a scaled matrix:
-/// μ = e^{−shift·T} μ_y, with `(tr_y, det_y)` the trace and determinant of the unscaled
-/// matrix (exponents are computed in log space, so e^{−ζT} underflow cannot hurt them).
+/// μ = e^{−shift·T} μ_y, with tr Φ_y = e^L `tr_y` (L = `log_scale`, the factor taken out of
+/// a hyperbolic Hill product) and det Φ_y = `det_y` (exponents are computed in log space,
+/// so neither e^{−ζT} underflow nor e^{2L} overflow can hurt them).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn result_2x2(
     phi: [[f64; 2]; 2],
     tr_y: f64,
     det_y: f64,
+    log_scale: f64,
     shift: f64,
     period: f64,
     liouville_residual: f64,
@@ -276,15 +278,31 @@ pub(crate) fn result_2x2(
     steps: usize,
     options: FloquetOptions,
 ) -> FloquetResult {
-    let scale = (-shift * period).exp();
+    let damping = (-shift * period).exp();
+    // μ = e^{L − shift·T} μ̃, μ̃ the multipliers of (tr_y, det_y e^{−2L}).
+    let scale = (log_scale - shift * period).exp();
     let trace = scale * tr_y;
-    let det = scale * scale * det_y;
-    let my = multipliers_2x2(tr_y, det_y);
+    let det = damping * damping * det_y;
+    let my = multipliers_2x2(tr_y, det_y * (-2.0 * log_scale).exp());
     let multipliers: Vec<Complex64> = my.iter().map(|&m| m * scale).collect();
     let exponents = my
         .iter()
-        .map(|&m| {
-            let mut e = exponent(m.norm().ln(), m, period);
+        .enumerate()
+        .map(|(i, &m)| {
+            // ln|μ_y|: ln|μ̃| + L, or, for the small real multiplier when det_y e^{−2L}
+            // underflowed, ln|det_y| − ln|μ_y,big| (μ_small μ_big = det_y).
+            let ln_abs = if m.norm() >= f64::MIN_POSITIVE {
+                m.norm().ln() + log_scale
+            } else {
+                let big = my[1 - i];
+                det_y.abs().ln() - (big.norm().ln() + log_scale)
+            };
+            let arg_of = if m.norm() >= f64::MIN_POSITIVE {
+                m
+            } else {
+                my[1 - i]
+            };
+            let mut e = exponent(ln_abs, arg_of, period);
             e.re -= shift;
             e
         })
@@ -368,6 +386,7 @@ pub fn analyze_monodromy(
             m,
             tr,
             det,
+            0.0,
             0.0,
             period,
             liouville(det),

@@ -63,6 +63,60 @@ pub(crate) fn hill_const(q: f64, t: f64) -> M2 {
     }
 }
 
+/// Entries of a running product beyond this are factored out, their logarithm kept apart
+/// (an overdamped mesh, ζ² > k, makes the Hill equation hyperbolic: Φ_y grows like
+/// e^{√(ζ² − k) T}, past f64 at ζ = 10, Ω = 0.043, while the damped Φ_x = e^{−ζT} Φ_y is
+/// small). Far below overflow, so one more 2×2 product cannot overflow.
+pub(crate) const RESCALE_ABOVE: f64 = 1e100;
+
+/// Largest |entry| of a finished propagator (its products, e.g. tr² in the multipliers,
+/// must stay far inside f64): a larger one is factored out as by [`rescale`].
+pub(crate) const FINAL_ABOVE: f64 = 1e50;
+
+/// Factor the largest |entry| s out of `m` when it exceeds [`RESCALE_ABOVE`]: m ← m / s,
+/// returns ln s (0 when nothing was factored out).
+#[inline]
+pub(crate) fn rescale(m: &mut M2) -> f64 {
+    rescale_above(m, RESCALE_ABOVE)
+}
+
+/// [`rescale`] with the threshold `limit`.
+#[inline]
+pub(crate) fn rescale_above(m: &mut M2, limit: f64) -> f64 {
+    let big = m.iter().flatten().fold(0.0f64, |a, v| a.max(v.abs()));
+    if big > limit && big.is_finite() {
+        for v in m.iter_mut().flatten() {
+            *v /= big;
+        }
+        big.ln()
+    } else {
+        0.0
+    }
+}
+
+/// Beyond this g·t the hyperbolic constant propagator is returned scaled (cosh(g t) overflows
+/// at g·t ≈ 710; e^{40} ≈ 2e17 is far from it and far above O(1)).
+const HYPERBOLIC_SCALE_ABOVE: f64 = 40.0;
+
+/// [`hill_const`] as (E, ln s) with exp([[0, 1], [−q, 0]] t) = s E: for q < 0 and
+/// g t = √(−q) t > [`HYPERBOLIC_SCALE_ABOVE`], s = e^{gt} and, with r = e^{−2gt},
+/// E = [[(1 + r)/2, (1 − r)/(2g)], [g (1 − r)/2, (1 + r)/2]] (cosh = e^{gt}(1 + r)/2,
+/// sinh = e^{gt}(1 − r)/2); otherwise the unscaled closed form and ln s = 0.
+#[inline]
+pub(crate) fn hill_const_scaled(q: f64, t: f64) -> (M2, f64) {
+    if q < 0.0 {
+        let g = (-q).sqrt();
+        let gt = g * t;
+        if gt > HYPERBOLIC_SCALE_ABOVE {
+            let r = (-2.0 * gt).exp();
+            let c = 0.5 * (1.0 + r);
+            let sh = 0.5 * (1.0 - r);
+            return ([[c, sh / g], [g * sh, c]], gt);
+        }
+    }
+    (hill_const(q, t), 0.0)
+}
+
 /// One Taylor step of y'' + q(τ) y = 0 from τ₀ to τ₀ + h, q = c₀ + Σ a_j cos(jΩτ + φ_j):
 /// returns the propagator and the order used. `eps` is the absolute error budget of the
 /// step in the scaled state (y, dy/ds), s = (τ − τ₀)/h.
@@ -164,7 +218,9 @@ pub(crate) fn omega_eff(stiff: &Stiff<'_>, zeta: f64) -> f64 {
 }
 
 /// Propagate y'' + (k(τ) − ζ²) y = 0 over [t0, t1) with trigonometric k by `n` Taylor steps;
-/// `eps_per_length` is the truncation budget per unit τ. Returns the propagator.
+/// `eps_per_length` is the truncation budget per unit τ. Returns the propagator as (P, L)
+/// with the true propagator e^L P ([`rescale`] after every step; L = 0 unless it grew past
+/// [`RESCALE_ABOVE`]).
 #[inline]
 pub(crate) fn propagate_trig(
     omega: f64,
@@ -174,16 +230,18 @@ pub(crate) fn propagate_trig(
     t1: f64,
     n: usize,
     eps_per_length: f64,
-) -> M2 {
+) -> (M2, f64) {
     let c0 = 1.0 - zeta * zeta;
     let h = (t1 - t0) / n as f64;
     let eps = eps_per_length * h;
     let mut phi = I2;
+    let mut log_scale = 0.0;
     for i in 0..n {
         let (s, _) = taylor_step(c0, omega, harms, t0 + i as f64 * h, h, eps);
         phi = mul(&s, &phi);
+        log_scale += rescale(&mut phi);
     }
-    phi
+    (phi, log_scale)
 }
 
 #[cfg(test)]
@@ -201,6 +259,43 @@ mod tests {
             }
         }
         assert!(order < P_MAX);
+    }
+
+    #[test]
+    fn scaled_hyperbolic_propagator_equals_the_closed_form() {
+        // g t = 30 (unscaled) and 50 (scaled): s E equals cosh/sinh to rounding (1e-14
+        // relative: a handful of ulps of the exp and the products).
+        for &t in &[30.0 / 1.2, 50.0 / 1.2] {
+            let q = -1.44;
+            let (e, l) = hill_const_scaled(q, t);
+            let g: f64 = 1.2;
+            let exact = [
+                [(g * t).cosh(), (g * t).sinh() / g],
+                [g * (g * t).sinh(), (g * t).cosh()],
+            ];
+            for i in 0..2 {
+                for j in 0..2 {
+                    let v = e[i][j] * l.exp();
+                    assert!(
+                        (v / exact[i][j] - 1.0).abs() < 1e-14,
+                        "{t}: {v} {}",
+                        exact[i][j]
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn rescale_keeps_the_product_and_leaves_small_matrices_alone() {
+        let mut m = [[3e150, -1e140], [2.0, 5e149]];
+        let l = rescale(&mut m);
+        assert!((l - 3e150f64.ln()).abs() < 1e-12);
+        assert_eq!(m[0][0], 1.0);
+        assert!((m[1][1] * l.exp() / 5e149 - 1.0).abs() < 1e-13);
+        let mut small = [[1e99, 1.0], [0.0, 1.0]];
+        assert_eq!(rescale(&mut small), 0.0);
+        assert_eq!(small, [[1e99, 1.0], [0.0, 1.0]]);
     }
 
     #[test]
