@@ -13,11 +13,14 @@
 //! - [`preload`]: the pre-load that keeps every mesh closed, per speed, over a range (empty
 //!   bands with their edges) and over speed × a mesh phase (best placement);
 //! - [`response`]: the periodic forced response with its validity check;
+//! - [`json`]: the one JSON form of each result (the CLI prints it, Python's `to_json()`
+//!   returns it);
 //! - [`speed`]: operating speeds and the work bound every solve checks first.
 
 pub mod case;
 pub mod error;
 pub mod floquet;
+pub mod json;
 pub mod map;
 pub mod modes;
 pub mod preload;
