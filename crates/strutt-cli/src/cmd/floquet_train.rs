@@ -1,27 +1,18 @@
 //! `strutt floquet` on a `[train]` case: the multipliers of any gear train over its common
 //! period at one speed, through the application layer.
-use crate::cmd::train::{TrainProvenance, describe, reject_flags};
+use crate::cmd::train::{describe, reject_flags};
 use crate::common::{CaseArgs, CliError, to_json};
-use serde::Serialize;
 use std::fmt::Write;
 use strutt_floquet::FloquetOptions;
 use strutt_model::view::sig4;
 use strutt_study::TrainCase;
 use strutt_study::floquet::floquet_study;
-use strutt_train::floquet::{DriveInstability, TongueKind, TrainFloquetResult, Verdict};
+use strutt_train::floquet::{DriveInstability, TongueKind, Verdict};
 
 /// The Liouville check: residual ≤ LIOUVILLE_FACTOR × tolerance (as the drive's).
 pub const LIOUVILLE_FACTOR: f64 = 1e3;
 /// Multipliers listed in the text (the JSON has all).
 const TEXT_MULTIPLIERS: usize = 8;
-
-#[derive(Serialize)]
-struct Output<'a> {
-    #[serde(flatten)]
-    provenance: TrainProvenance<'a>,
-    #[serde(flatten)]
-    result: &'a TrainFloquetResult,
-}
 
 /// Run on a `[train]` case. Exit 3 when the result fails its own Liouville check.
 pub fn run(
@@ -49,10 +40,7 @@ pub fn run(
         )));
     }
     if json {
-        let out = Output {
-            provenance: TrainProvenance::of(&case, path),
-            result: &r,
-        };
+        let out = strutt_study::json::floquet(&case, &path.display().to_string(), &r);
         print!("{}", to_json(&out)?);
         return Ok(0);
     }

@@ -1,7 +1,7 @@
 //! `strutt map` on a `[train]` case: Floquet stability of any gear train over input speed ×
 //! a mesh phase, a mesh's stiffness variation or a spring's stiffness, through the
 //! application layer; map.json, and map.svg/png unless `--no-plots`.
-use crate::cmd::train::{TrainProvenance, describe};
+use crate::cmd::train::describe;
 use crate::common::{CliError, to_json, write_atomic, write_atomic_with};
 use serde::Serialize;
 use std::io::Write;
@@ -58,15 +58,6 @@ fn values(a: &Axis, field: &str, periodic: bool) -> Result<Vec<f64>, CliError> {
             .map(|i| a.min + (a.max - a.min) * i as f64 / (n - 1) as f64)
             .collect()
     })
-}
-
-#[derive(Serialize)]
-struct MapFile<'a> {
-    #[serde(flatten)]
-    provenance: TrainProvenance<'a>,
-    options: &'a FloquetOptions,
-    #[serde(flatten)]
-    map: &'a TrainMap,
 }
 
 #[derive(Serialize)]
@@ -196,11 +187,7 @@ pub fn run(a: TrainMapArgs) -> Result<u8, CliError> {
             .map_err(|e| CliError::Io(format!("cannot render chart: {e}")))?;
         Some((svg, png))
     };
-    let file = MapFile {
-        provenance: TrainProvenance::of(&case, &a.case),
-        options: &opts,
-        map: &map,
-    };
+    let file = strutt_study::json::map(&case, &a.case.display().to_string(), &opts, &map);
     crate::common::ensure_finite(&file)?;
     let text = serde_json::to_vec(&file)
         .map_err(|e| CliError::Io(format!("cannot serialize map: {e}")))?;

@@ -71,16 +71,6 @@ struct Output<'a> {
     rpm_range: Option<[f64; 2]>,
 }
 
-#[derive(Serialize)]
-struct TrainOutput<'a> {
-    #[serde(flatten)]
-    provenance: crate::cmd::train::TrainProvenance<'a>,
-    #[serde(flatten)]
-    result: &'a strutt_study::modes::ModesResult,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    rpm_range: Option<[f64; 2]>,
-}
-
 /// Resonances of each kind listed in the text (the JSON has all).
 const TEXT_TOP: usize = 12;
 
@@ -90,11 +80,7 @@ fn run_train(args: &Args) -> Result<u8, CliError> {
     let case = strutt_study::TrainCase::load(&args.case)?;
     let r = strutt_study::modes::modes_study(&case, args.orders, case.rpm_range)?;
     if args.json {
-        let out = TrainOutput {
-            provenance: train::TrainProvenance::of(&case, &args.case),
-            result: &r,
-            rpm_range: case.rpm_range,
-        };
+        let out = strutt_study::json::modes(&case, &args.case.display().to_string(), &r);
         print!("{}", to_json(&out)?);
         return Ok(0);
     }

@@ -1,8 +1,7 @@
 //! `strutt preload` on a `[train]` case: the pre-load that keeps every mesh of any gear train
 //! closed, per speed and over speed × a mesh phase, through the application layer.
-use crate::cmd::train::{TrainProvenance, describe};
+use crate::cmd::train::describe;
 use crate::common::{CliError, to_json, write_atomic_with};
-use serde::Serialize;
 use std::fmt::Write;
 use std::io::Write as _;
 use std::path::PathBuf;
@@ -14,14 +13,6 @@ use strutt_train::preload::{Feasibility, PreloadSweep};
 
 /// Points listed in the text per sweep.
 const TEXT_POINTS: usize = 12;
-
-#[derive(Serialize)]
-struct Output<'a> {
-    #[serde(flatten)]
-    provenance: TrainProvenance<'a>,
-    #[serde(flatten)]
-    result: &'a PreloadResult,
-}
 
 fn linspace(a: f64, b: f64, n: usize) -> Vec<f64> {
     if n == 1 {
@@ -102,10 +93,7 @@ pub fn run(
         PreloadResult::Map(_) => 0,
     };
     let out_dir = out.unwrap_or_else(|| crate::common::default_out_named(&case.name, "preload"));
-    let o = Output {
-        provenance: TrainProvenance::of(&case, case_path),
-        result: &r,
-    };
+    let o = strutt_study::json::preload(&case, &case_path.display().to_string(), &r);
     let text = to_json(&o)?;
     if let (PreloadResult::Sweep { sweep, .. }, false) = (&r, no_charts) {
         let c = chart(&case.name, sweep, train.preload_magnitude());

@@ -1,21 +1,12 @@
 //! `strutt response` on a `[train]` case: the periodic forced response through the
 //! application layer, in the designer's units.
-use crate::cmd::train::{TrainProvenance, describe, reject_flags};
+use crate::cmd::train::{describe, reject_flags};
 use crate::common::{CaseArgs, CliError, to_json};
-use serde::Serialize;
 use std::fmt::Write;
 use strutt_model::view::sig4;
 use strutt_study::TrainCase;
-use strutt_study::response::{ResponseResult, response_study};
+use strutt_study::response::response_study;
 use strutt_train::forced::Method;
-
-#[derive(Serialize)]
-struct Output<'a> {
-    #[serde(flatten)]
-    provenance: TrainProvenance<'a>,
-    #[serde(flatten)]
-    result: &'a ResponseResult,
-}
 
 /// Run on a `[train]` case. Exit 1 when the linear orbit is not valid (a mesh opens).
 pub fn run(args: &CaseArgs, json: bool) -> Result<u8, CliError> {
@@ -25,10 +16,7 @@ pub fn run(args: &CaseArgs, json: bool) -> Result<u8, CliError> {
     let r = response_study(&case, args.rpm)?;
     let code = if r.valid { 0 } else { 1 };
     if json {
-        let out = Output {
-            provenance: TrainProvenance::of(&case, path),
-            result: &r,
-        };
+        let out = strutt_study::json::response(&case, &path.display().to_string(), &r);
         print!("{}", to_json(&out)?);
         return Ok(code);
     }

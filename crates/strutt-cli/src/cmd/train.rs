@@ -2,53 +2,18 @@
 //! the application layer (`strutt-study`), provenance, and the tables of statics, modes and
 //! ranked resonances.
 use crate::common::CliError;
-use serde::Serialize;
 use std::fmt::Write;
 use strutt_model::train::GearTrain;
 use strutt_model::train::statics::{ContactState, TrainStatics};
 use strutt_model::view::sig4;
 use strutt_study::modes::{ModeRow, Resonance, ResonanceKind};
-use strutt_study::{StudyError, TrainCase};
+use strutt_study::StudyError;
 
 impl From<StudyError> for CliError {
     fn from(e: StudyError) -> Self {
         match e {
             StudyError::Input(m) => CliError::Input(m.to_string()),
             StudyError::Numerical(s) => CliError::Numerical(s),
-        }
-    }
-}
-
-/// Provenance of every gear-train result.
-#[derive(Serialize)]
-pub struct TrainProvenance<'a> {
-    /// "strutt".
-    pub tool: &'static str,
-    /// Version.
-    pub version: &'static str,
-    /// Case name.
-    pub case: &'a str,
-    /// Case file.
-    pub case_file: String,
-    /// The case form the train came from.
-    pub form: strutt_study::CaseForm,
-    /// The validated train.
-    pub train: &'a GearTrain,
-    /// Reference natural frequency ω_ref (rad/s) of the first mesh alone: τ = ω_ref t.
-    pub omega_ref: f64,
-}
-
-impl<'a> TrainProvenance<'a> {
-    /// Provenance of `case` read from `path`.
-    pub fn of(case: &'a TrainCase, path: &std::path::Path) -> Self {
-        TrainProvenance {
-            tool: "strutt",
-            version: strutt_model::VERSION,
-            case: &case.name,
-            case_file: path.display().to_string(),
-            form: case.form,
-            train: &case.train,
-            omega_ref: case.train.scales().omega_ref,
         }
     }
 }
