@@ -6,8 +6,8 @@ use std::fmt::Write;
 use strutt_model::train::GearTrain;
 use strutt_model::train::statics::{ContactState, TrainStatics};
 use strutt_model::view::sig4;
-use strutt_study::modes::{ModeRow, Resonance, ResonanceKind};
 use strutt_study::StudyError;
+use strutt_study::modes::{ModeRow, Resonance, ResonanceKind};
 
 impl From<StudyError> for CliError {
     fn from(e: StudyError) -> Self {
