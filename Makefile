@@ -3,7 +3,7 @@ CARGO ?= cargo
 STRUTT := target/release/strutt
 CASE ?= reports/cases/baseline.toml
 
-.PHONY: run install test lint bench doc build clean setup-chromium test-slurm
+.PHONY: run install test lint bench doc build clean setup-chromium test-slurm python test-python
 
 ## build the CLI (release profile: the numerics are heavy)
 build:
@@ -30,6 +30,26 @@ setup-chromium:
 ## codegen, so the ~40 test binaries link fast; the numbers are the same)
 test:
 	$(CARGO) test --profile test-opt --workspace
+	$(MAKE) test-python
+
+## the Python package `strutt` (crates/strutt-py + python/) built into a virtual environment
+## under the checkout, .venv-py/ (nothing outside the checkout changes): pip installs maturin
+## and numpy there, maturin builds the extension (profile test-opt) and installs it editable
+PYTHON ?= python3
+PYVENV := .venv-py
+PYBIN := $(PYVENV)/bin
+$(PYBIN)/maturin:
+	$(PYTHON) -m venv $(PYVENV)
+	$(PYBIN)/python -m pip install --quiet --upgrade pip
+	$(PYBIN)/python -m pip install --quiet "maturin>=1.5,<2" "numpy>=1.21"
+
+python: $(PYBIN)/maturin
+	cd python && VIRTUAL_ENV="$(CURDIR)/$(PYVENV)" "$(CURDIR)/$(PYBIN)/maturin" develop --quiet --profile test-opt
+
+## the Python tests (unittest): they compare with the CLI built in the same profile
+test-python: python
+	$(CARGO) build --profile test-opt -p strutt-cli --bin strutt
+	STRUTT_BIN="$(CURDIR)/target/test-opt/strutt" $(PYBIN)/python -m unittest discover -s python/tests -t python -v
 
 ## formatting check and clippy with warnings denied
 lint:
@@ -51,4 +71,4 @@ test-slurm: build
 
 clean:
 	$(CARGO) clean
-	rm -rf reports/out
+	rm -rf reports/out $(PYVENV) python/strutt/_strutt*.so
