@@ -343,26 +343,34 @@ fn modes_match_the_reference() {
 /// Taylor kernel (tolerance 1e-10 relative to ρ) against the reference's expm product or
 /// DOP853 (self-consistent to ≤ 1.4e-13 and ≤ 9e-13 ρ): 1e-9 relative covers both with room;
 /// the verdict must follow from ρ ± δρ and the reference ρ must lie within strutt's δρ + 1e-12.
+/// The reference's long-period points (`floquet_long_period`: two_stage at 500 and 600 rpm,
+/// σT = 467 and 389; dual_pinion_worm at 5 rpm), where the shifted monodromy's e^{σT} leaves
+/// the double range, are held to the same and, besides: δρ finite and below 1e-6 ρ (the
+/// tolerance 1e-10 times a condition number of a few thousand at most), the Liouville residual
+/// below 1e-9 (the CLI refuses at 1e-7), and the verdict of ρ ± δρ stable (ρ ≤ 0.16 there).
 #[test]
 fn floquet_matches_the_reference() {
     let r = reference();
     for name in CASES {
         let train = train_of(name);
-        for p in r["cases"][name]["floquet"].as_array().unwrap() {
+        let regular = r["cases"][name]["floquet"].as_array().unwrap().iter();
+        let long: Vec<serde_json::Value> = r["cases"][name]["floquet_long_period"]
+            .as_array()
+            .cloned()
+            .unwrap_or_default();
+        if ["two_stage", "dual_pinion_worm"].contains(&name) {
+            assert!(!long.is_empty(), "{name}: no long-period reference points");
+        }
+        for (p, is_long) in regular
+            .map(|p| (p, false))
+            .chain(long.iter().map(|p| (p, true)))
+        {
             let rpm = p["rpm"].as_f64().unwrap();
             let want = p["spectral_radius"].as_f64().unwrap();
-            let got = match strutt_train::floquet::analyze(&train, rpm, &Default::default()) {
-                Ok(g) => g,
-                // KNOWN DEFECT (open): the damping shift e^{σT} of the 6-body free reducer
-                // over its 101-cycle period overflows at 300 rpm; the engine says so (exit 3)
-                // instead of giving a number. The monodromy needs a running log-scale.
-                Err(strutt_train::floquet::FloquetTrainError::NonFinite { .. })
-                    if name == "two_stage" && rpm == 300.0 =>
-                {
-                    continue;
-                }
-                Err(e) => panic!("{name} {rpm} rpm: {e}"),
-            };
+            // two_stage at 300 rpm: σT ≈ 777, e^{σT} beyond the double range (the running
+            // scale of the monodromy product keeps it finite).
+            let got = strutt_train::floquet::analyze(&train, rpm, &Default::default())
+                .unwrap_or_else(|e| panic!("{name} {rpm} rpm: {e}"));
             assert!(
                 rel(got.spectral_radius, want) < 1e-9,
                 "{name} {rpm} rpm: ρ {} vs reference {want}",
@@ -373,6 +381,23 @@ fn floquet_matches_the_reference() {
                 "{name} {rpm} rpm: reference outside δρ = {}",
                 got.spectral_radius_error
             );
+            if is_long {
+                let e = got.spectral_radius_error;
+                assert!(
+                    e.is_finite() && e < 1e-6 * want,
+                    "{name} {rpm} rpm: δρ = {e} (ρ {want})"
+                );
+                assert!(
+                    got.liouville_residual < 1e-9,
+                    "{name} {rpm} rpm: Liouville residual {}",
+                    got.liouville_residual
+                );
+                assert_eq!(
+                    got.verdict,
+                    strutt_train::floquet::Verdict::Stable,
+                    "{name} {rpm} rpm"
+                );
+            }
         }
     }
 }

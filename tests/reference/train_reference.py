@@ -53,7 +53,7 @@ import scipy.linalg as sla
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq, minimize_scalar
 
-SCRIPT_VERSION = "5"
+SCRIPT_VERSION = "6"
 ROOT = Path(__file__).resolve().parents[2]
 CASES = ["robot_joint", "azimuth_4pinion", "two_stage", "dual_pinion_worm", "dual_pinion"]
 # Three speeds (rpm of the input body) per case for Floquet and the pre-load.
@@ -63,6 +63,14 @@ SPEEDS = {
     "two_stage": [300.0, 1300.0, 3000.0],
     "dual_pinion_worm": [20.0, 60.0, 160.0],
     "dual_pinion": [20.0, 60.0, 160.0],
+}
+# Floquet at speeds whose common period is long enough that the damping shift e^{sigma T} of
+# a shifted (traceless) monodromy leaves the double range (two_stage: sigma T = 467 and 389;
+# dual_pinion_worm at 5 rpm): a check that the engine's scaled product gives the multipliers
+# there. The reference's unshifted products decay and need no scaling.
+LONG_PERIOD_SPEEDS = {
+    "two_stage": [500.0, 600.0],
+    "dual_pinion_worm": [5.0],
 }
 RTOL = ATOL = 1e-12           # DOP853 tolerances
 SAMPLES = 24000               # samples per period of the forced response (at least)
@@ -945,8 +953,22 @@ def run_case(name, only_fast=False):
         print(f"  {name} floquet {rpm} rpm: rho {fl[-1]['spectral_radius']:.15g}  check diff "
               f"{fl[-1]['check_spectral_radius_rel_diff']:.2e}  {time.time() - t0:.1f} s", file=sys.stderr)
     out["floquet"] = fl
+    if name in LONG_PERIOD_SPEEDS:
+        out["floquet_long_period"] = run_long_period(name, tr)
     out["preload"] = run_preload(name, tr)
     return out
+
+
+def run_long_period(name, tr=None):
+    if tr is None:
+        tr, _ = load(name)
+    fl = []
+    for rpm in LONG_PERIOD_SPEEDS[name]:
+        t0 = time.time()
+        fl.append(floquet_point(tr, rpm))
+        print(f"  {name} floquet (long period) {rpm} rpm: rho {fl[-1]['spectral_radius']:.15g}  check diff "
+              f"{fl[-1]['check_spectral_radius_rel_diff']:.2e}  {time.time() - t0:.1f} s", file=sys.stderr)
+    return fl
 
 
 def run_preload(name, tr=None):
@@ -1008,6 +1030,13 @@ def main():
         for name in CASES:
             print(f"{name} ...", file=sys.stderr)
             result["cases"][name]["preload"] = run_preload(name)
+        out_path.write_text(json.dumps(result, indent=1) + "\n")
+        return
+    if names == ["--long-period-only"]:
+        # the long-period Floquet points only; everything else kept from the file
+        for name in LONG_PERIOD_SPEEDS:
+            print(f"{name} ...", file=sys.stderr)
+            result["cases"][name]["floquet_long_period"] = run_long_period(name)
         out_path.write_text(json.dumps(result, indent=1) + "\n")
         return
     if names == ["--static-only"]:

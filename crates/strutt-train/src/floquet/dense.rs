@@ -114,6 +114,43 @@ pub(crate) fn det(a: &[f64], m: usize, work: &mut Vec<f64>) -> f64 {
     det
 }
 
+/// ln |det A| of a row-major m × m matrix (partial pivoting; the sum of the logs of the
+/// pivots, so that a determinant below the double range stays finite). −∞ when singular.
+pub(crate) fn log_abs_det(a: &[f64], m: usize, work: &mut Vec<f64>) -> f64 {
+    work.clear();
+    work.extend_from_slice(a);
+    let w = work;
+    let mut ld = 0.0;
+    for k in 0..m {
+        let mut p = k;
+        for i in k + 1..m {
+            if w[i * m + k].abs() > w[p * m + k].abs() {
+                p = i;
+            }
+        }
+        if w[p * m + k] == 0.0 {
+            return f64::NEG_INFINITY;
+        }
+        if p != k {
+            for j in 0..m {
+                w.swap(p * m + j, k * m + j);
+            }
+        }
+        let piv = w[k * m + k];
+        ld += piv.abs().ln();
+        for i in k + 1..m {
+            let f = w[i * m + k] / piv;
+            if f == 0.0 {
+                continue;
+            }
+            for j in k..m {
+                w[i * m + j] -= f * w[k * m + j];
+            }
+        }
+    }
+    ld
+}
+
 /// Complex LU (partial pivoting) of A − μ I for the inverse iterations.
 pub(crate) struct ShiftedLu {
     m: usize,

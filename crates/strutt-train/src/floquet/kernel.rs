@@ -23,6 +23,12 @@
 //! (each mesh rank one: its convolution is a scalar one per column, with its own Ω_c),
 //! summed until the last two terms fall below the step's share of the tolerance; the step
 //! from ω_eff = sqrt(λ_max) + ‖D‖_F + max_c j_max Ω_c, ω_eff h ≈ 3.5.
+//!
+//! Running scale: Φ_y(T) grows like e^{σT} ρ_x (ρ_y ≥ 1 since det Φ_y = 1), which leaves the
+//! double range on long periods (a 101-cycle period of a free reducer at 300 rpm: σT ≈ 777).
+//! The product is kept as Φ_y = 2^E Φ̃: whenever its largest entry exceeds 2^RESCALE_EXP,
+//! Φ̃ is divided by the power of two that brings it to [1, 2) (exact: no rounding, the same
+//! bits as the unscaled product while that is finite) and E grows by it.
 
 // Matrix code: index loops mirror the formulas.
 #![allow(clippy::needless_range_loop)]
@@ -56,6 +62,10 @@ const RECIP: [f64; P_MAX + 1] = {
 };
 /// Most squarings of one exponential (2^60 sub-steps).
 pub(crate) const MAX_SQUARINGS: u32 = 60;
+/// Largest entry (as a binary exponent) the running product may reach before it is
+/// rescaled: 2^400 ≈ 2.6e120 keeps the sums of squares of the spectrum code (‖Φ‖_F², up to
+/// 64² entries) and one more segment's growth far from overflow.
+const RESCALE_EXP: i32 = 400;
 
 /// A series mesh at this speed: w, Ω_c and the harmonics with phases φ_j − 2πjγ_c.
 struct Trig<const N: usize> {
@@ -74,6 +84,8 @@ pub(crate) struct Work<const N: usize, const S: usize> {
     trig: Vec<Trig<N>>,
     cache: HashMap<(u64, u64), usize>,
     exps: Vec<[[f64; S]; S]>,
+    /// ln |det| of each cached exponential, as measured on its unsquared step.
+    exps_ld: Vec<f64>,
     pw_w: Vec<[f64; N]>,
 }
 
@@ -87,6 +99,7 @@ impl<const N: usize, const S: usize> Work<N, S> {
             trig: Vec::new(),
             cache: HashMap::new(),
             exps: Vec::new(),
+            exps_ld: Vec::new(),
             pw_w: Vec::new(),
         }
     }
@@ -101,6 +114,9 @@ pub(crate) struct MonoStats {
     pub log_det_steps: f64,
     /// Exponentials reused from the cache.
     pub reused: usize,
+    /// E of the running scale: Φ_y(T) = 2^E × the matrix written out (0 while the product
+    /// stays below 2^RESCALE_EXP).
+    pub log2_scale: i32,
 }
 
 fn to_arr<const N: usize>(a: &[Vec<f64>], n: usize) -> [[f64; N]; N] {
@@ -209,6 +225,7 @@ pub(crate) fn monodromy<const N: usize, const S: usize>(
         steps: 0,
         log_det_steps: 0.0,
         reused: 0,
+        log2_scale: 0,
     };
     let npw = segs.pw.len();
     let mut step = [[0.0; S]; S];
@@ -228,8 +245,12 @@ pub(crate) fn monodromy<const N: usize, const S: usize>(
         {
             mul_into(&wk.exps[e], &phi, &mut tmp);
             phi = tmp;
+            rescale(&mut phi, &mut stats.log2_scale);
             stats.reused += 1;
-            stats.log_det_steps += det(&wk.exps[e]).abs().ln();
+            // The same ln |det| as the segment's first occurrence: measured on the unsquared
+            // step (the squared exponential of a long segment is ill-conditioned where a
+            // mode decays strongly over it, and its eliminated determinant carries that).
+            stats.log_det_steps += wk.exps_ld[e];
             continue;
         }
         // K₀ on this segment: the piecewise meshes at their pieces.
@@ -259,13 +280,16 @@ pub(crate) fn monodromy<const N: usize, const S: usize>(
             }
             mul_into(&step, &phi, &mut tmp);
             phi = tmp;
+            rescale(&mut phi, &mut stats.log2_scale);
             stats.steps += 1 + q as usize;
             stats.log_det_steps += ld;
             if let Some(key) = segs.key[sidx] {
                 if nexp == wk.exps.len() {
                     wk.exps.push(step);
+                    wk.exps_ld.push(ld);
                 } else {
                     wk.exps[nexp] = step;
+                    wk.exps_ld[nexp] = ld;
                 }
                 wk.cache.insert((key, len.to_bits()), nexp);
                 nexp += 1;
@@ -285,6 +309,7 @@ pub(crate) fn monodromy<const N: usize, const S: usize>(
                 stats.log_det_steps += det(&step).abs().ln();
                 mul_into(&step, &phi, &mut tmp);
                 phi = tmp;
+                rescale(&mut phi, &mut stats.log2_scale);
             }
             stats.steps += nsteps;
         }
@@ -523,6 +548,25 @@ fn mul_into<const S: usize>(a: &[[f64; S]; S], b: &[[f64; S]; S], c: &mut [[f64;
         }
         c[i] = row;
     }
+}
+
+/// Φ ← Φ / 2^e, E ← E + e, when the largest entry of Φ exceeds 2^RESCALE_EXP (2^e its
+/// binary order: the largest entry lands in [1, 2)). Exact: a power of two.
+#[inline]
+fn rescale<const S: usize>(phi: &mut [[f64; S]; S], log2_scale: &mut i32) {
+    let big = phi.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
+    // A NaN or infinity is left for the caller's finiteness check.
+    if !(big.is_finite() && big > f64::from_bits(((1023 + RESCALE_EXP) as u64) << 52)) {
+        return;
+    }
+    // Binary exponent of big (normal: big > 2^400).
+    let e = ((big.to_bits() >> 52) & 0x7ff) as i32 - 1023;
+    // 2^−e built from its bits (exact).
+    let f = f64::from_bits(((1023 - e) as u64) << 52);
+    for v in phi.iter_mut().flatten() {
+        *v *= f;
+    }
+    *log2_scale += e;
 }
 
 fn identity<const S: usize>() -> [[f64; S]; S] {

@@ -413,8 +413,11 @@ fn run_kernel(
 /// The monodromy of the shifted system at one speed.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrainMonodromy {
-    /// Φ_y(T), 2n × 2n row-major rows, state (y, y'), x = e^{−στ} y.
+    /// Φ_y(T) / 2^`log2_scale`, 2n × 2n row-major rows, state (y, y'), x = e^{−στ} y.
     pub phi_y: Vec<Vec<f64>>,
+    /// E: Φ_y(T) = 2^E `phi_y` (0 unless Φ_y(T) itself would approach overflow: long periods,
+    /// where e^{σT} leaves the double range).
+    pub log2_scale: i32,
     /// σ = tr Ĉ / (2n).
     pub sigma: f64,
     /// T.
@@ -430,12 +433,12 @@ pub struct TrainMonodromy {
 }
 
 impl TrainMonodromy {
-    /// Φ_x(T) = e^{−σT} P Φ_y P⁻¹, P = [[I, 0], [−σI, I]].
+    /// Φ_x(T) = e^{−σT} P Φ_y P⁻¹ = e^{E ln 2 − σT} P `phi_y` P⁻¹, P = [[I, 0], [−σI, I]].
     pub fn phi_x(&self) -> Vec<Vec<f64>> {
         let m = self.phi_y.len();
         let n = m / 2;
         let s = self.sigma;
-        let e = (-s * self.period).exp();
+        let e = (ln_scale(self.log2_scale) - s * self.period).exp();
         // P Φ P⁻¹: rows n.. get −σ × rows ..n; columns ..n get +σ × columns n...
         let mut a = self.phi_y.clone();
         for i in 0..n {
@@ -505,7 +508,13 @@ pub fn monodromy(
         segments: ws.segs.count(),
         reused: st.reused,
         log_det_steps: st.log_det_steps,
+        log2_scale: st.log2_scale,
     })
+}
+
+/// E ln 2: the natural log of the running scale 2^E of the monodromy (exactly 0 for E = 0).
+fn ln_scale(log2_scale: i32) -> f64 {
+    f64::from(log2_scale) * std::f64::consts::LN_2
 }
 
 /// The spectrum of ws.phi and everything the verdict needs.
@@ -513,8 +522,11 @@ struct Spectrum {
     /// Liouville residual and where it was measured.
     liouville_residual: f64,
     liouville_basis: LiouvilleBasis,
-    /// ln ρ_y of the shifted monodromy.
+    /// ln ρ_y of the shifted monodromy (the running scale included).
     ln_rho_y: f64,
+    /// E ln 2 of the running scale: Φ_y = e^{ln_scale} ws.phi; ws.mu, ws.delta and the
+    /// three bounds below are in the units of ws.phi.
+    ln_scale: f64,
     /// ρ − ρ_lo, ρ_hi − ρ of Φ_y (unshifted units of Φ_y).
     lo_y: f64,
     hi_y: f64,
@@ -529,6 +541,7 @@ struct Spectrum {
 fn spectrum(
     m: usize,
     log_det_steps: f64,
+    log2_scale: i32,
     tolerance: f64,
     ws: &mut FloquetWorkspace,
 ) -> Result<Spectrum, FloquetTrainError> {
@@ -547,12 +560,16 @@ fn spectrum(
             .total_cmp(&a.norm_sqr())
             .then(b.im.total_cmp(&a.im))
     });
-    let det_y = dense::det(&ws.phi, m, &mut ws.rtmp);
     let range = ws.mu[0].norm() / ws.mu[m - 1].norm();
     let (liouville_residual, liouville_basis) = if range.is_nan() || range >= LIOUVILLE_RANGE {
         (log_det_steps.exp_m1().abs(), LiouvilleBasis::Steps)
-    } else {
+    } else if log2_scale == 0 {
+        let det_y = dense::det(&ws.phi, m, &mut ws.rtmp);
         ((det_y - 1.0).abs(), LiouvilleBasis::Period)
+    } else {
+        // det Φ_y = 2^{mE} det ws.phi, in logs (det ws.phi alone may underflow).
+        let ld = dense::log_abs_det(&ws.phi, m, &mut ws.rtmp) + m as f64 * ln_scale(log2_scale);
+        (ld.exp_m1().abs(), LiouvilleBasis::Period)
     };
     let eps = tolerance.max(liouville_residual).max(ROUNDING_FLOOR);
     let fro = ws.phi.iter().map(|v| v * v).sum::<f64>().sqrt();
@@ -636,7 +653,8 @@ fn spectrum(
     Ok(Spectrum {
         liouville_residual,
         liouville_basis,
-        ln_rho_y: rho_y.ln(),
+        ln_rho_y: rho_y.ln() + ln_scale(log2_scale),
+        ln_scale: ln_scale(log2_scale),
         lo_y: rho_y - lo.max(0.0),
         hi_y: hi - rho_y,
         dom_delta_y: ws.delta[0],
@@ -685,10 +703,11 @@ fn point_from(
     ws: &mut FloquetWorkspace,
 ) -> Result<(FloquetPoint, Spectrum), FloquetTrainError> {
     let m = 2 * sys.n;
-    let sp = spectrum(m, st.log_det_steps, opts.tolerance, ws)?;
+    let sp = spectrum(m, st.log_det_steps, st.log2_scale, opts.tolerance, ws)?;
     let sigma_t = sys.sigma() * period;
     let ln_rho = sp.ln_rho_y - sigma_t;
-    let scale = (-sigma_t).exp();
+    // μ_x = e^{E ln 2 − σT} × the eigenvalues of ws.phi.
+    let scale = (sp.ln_scale - sigma_t).exp();
     let rho = ln_rho.exp();
     let err = scale * sp.lo_y.max(sp.hi_y);
     let v = verdict(rho, err);
@@ -813,10 +832,11 @@ pub fn analyze_system(
         segments: ws.segs.count(),
         reused: st.reused,
         log_det_steps: st.log_det_steps,
+        log2_scale: st.log2_scale,
     };
     let (p, sp) = point_from(sys, period, &st, opts, &mut ws)?;
     let sigma = sys.sigma();
-    let scale = (-sigma * period).exp();
+    let scale = (sp.ln_scale - sigma * period).exp();
     let tongue = if p.verdict == Verdict::Unstable {
         label(sys, rpm, period, ws.mu[0], &ws.dom, p.instability)
     } else {
@@ -829,7 +849,12 @@ pub fn analyze_system(
         exponents: ws
             .mu
             .iter()
-            .map(|z| Complex64::new(z.norm().ln() / period - sigma, z.arg() / period))
+            .map(|z| {
+                Complex64::new(
+                    (z.norm().ln() + sp.ln_scale) / period - sigma,
+                    z.arg() / period,
+                )
+            })
             .collect(),
         spectral_radius: p.spectral_radius,
         spectral_radius_error: p.spectral_radius_error,
