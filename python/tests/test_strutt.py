@@ -11,6 +11,7 @@ import os
 import subprocess
 import tempfile
 import threading
+import time
 import unittest
 
 import numpy as np
@@ -197,8 +198,10 @@ class MatchesCli(unittest.TestCase):
         a = strutt.load_case(p)
         b = strutt.case_from_toml(text)
         self.assertEqual(a.to_dict(), b.to_dict())
-        import tomllib  # noqa: PLC0415 (3.11+; the dict door is tested where it exists)
-
+        try:
+            import tomllib
+        except ImportError:  # Python < 3.11: the dict door is tested by the error tests only
+            return
         c = strutt.case_from_dict(tomllib.loads(text))
         self.assertEqual(a.to_dict(), c.to_dict())
         fa, fc = strutt.floquet(a, 480), strutt.floquet(c, 480)
@@ -320,9 +323,31 @@ def _undamped_chain():
 
 
 class Gil(unittest.TestCase):
-    def test_studies_run_in_threads(self):
-        # The GIL is released while a study runs: two maps in two Python threads both finish
-        # with the same bits as one run alone.
+    def test_gil_released_during_a_study(self):
+        # While a map runs in another thread, this thread keeps executing Python: with the
+        # GIL held by the study it could not. Measured here: a spinning Python loop runs
+        # ~2e6 iterations/s beside a map, ~2e4/s beside `sorted` of 3e6 ints (a C call that
+        # holds the GIL). The bound, 2e5/s, sits a decade from each.
+        min_rate = 2e5
+        case = strutt.load_case(case_path("robot_joint"))
+        rpm, g = strutt.grid(20, 1000, 200), strutt.grid(0, 1, 12, periodic=True)
+        done = threading.Event()
+
+        def run():
+            strutt.map(case, rpm, mesh_phase=g, threads=1)
+            done.set()
+
+        t = threading.Thread(target=run)
+        t0 = time.perf_counter()
+        t.start()
+        n = 0
+        while not done.is_set():
+            n += 1
+        elapsed = time.perf_counter() - t0
+        t.join()
+        self.assertGreater(n / elapsed, min_rate)
+
+    def test_studies_in_threads_give_the_same_bits(self):
         case = strutt.load_case(case_path("robot_joint"))
         rpm, g = strutt.grid(100, 900, 15), strutt.grid(0, 1, 3, periodic=True)
         ref = strutt.map(case, rpm, mesh_phase=g, threads=1).to_json()
