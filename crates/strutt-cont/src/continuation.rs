@@ -242,26 +242,35 @@ impl Outcome {
     }
 }
 
+impl Outcome {
+    /// The sentence of [`Display`](std::fmt::Display) with the continuation parameter named
+    /// `at(value)` (e.g. `|v| format!("{v} rpm")` when the parameter is a speed in rpm, not Ω).
+    pub fn describe(&self, at: impl Fn(f64) -> String) -> String {
+        match self {
+            Outcome::ReachedEnd => "reached the end of the window".into(),
+            Outcome::StepTooSmall { omega } => {
+                format!("step fell below its minimum at {}", at(*omega))
+            }
+            Outcome::NewtonFailed { omega } => {
+                format!("Newton failed on the starting point at {}", at(*omega))
+            }
+            Outcome::MaxSteps => "stopped at the maximum number of steps".into(),
+            Outcome::TurnedBack { omega, furthest } => format!(
+                "turned back at a fold at {} and left the window through its start {}; the rest of the window is not covered",
+                at(*furthest),
+                at(*omega)
+            ),
+            Outcome::EvaluationFailed { omega, message } => {
+                format!("evaluation failed at {}: {message}", at(*omega))
+            }
+        }
+    }
+}
+
 impl std::fmt::Display for Outcome {
     /// A sentence for tables and reports (the JSON form is the serde one).
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            Outcome::ReachedEnd => write!(f, "reached the end of the window"),
-            Outcome::StepTooSmall { omega } => {
-                write!(f, "step fell below its minimum at Ω = {omega:.6}")
-            }
-            Outcome::NewtonFailed { omega } => {
-                write!(f, "Newton failed on the starting point at Ω = {omega:.6}")
-            }
-            Outcome::MaxSteps => write!(f, "stopped at the maximum number of steps"),
-            Outcome::TurnedBack { omega, furthest } => write!(
-                f,
-                "turned back at a fold at Ω = {furthest:.6} and left the window through its start Ω = {omega:.6}; the rest of the window is not covered"
-            ),
-            Outcome::EvaluationFailed { omega, message } => {
-                write!(f, "evaluation failed at Ω = {omega:.6}: {message}")
-            }
-        }
+        f.write_str(&self.describe(|w| format!("Ω = {w:.6}")))
     }
 }
 

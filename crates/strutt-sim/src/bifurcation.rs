@@ -151,7 +151,9 @@ pub struct BifurcationColumn {
     pub value: f64,
     /// Recorded Poincaré samples x(jT).
     pub x: Vec<f64>,
-    /// Period of the recorded motion (None: not periodic within the record).
+    /// Period of the recorded motion (absent: not periodic within the record; `outcome`
+    /// says how the run ended).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub period: Option<usize>,
     /// How the run ended.
     pub outcome: PointOutcome,
@@ -216,6 +218,7 @@ pub fn bifurcation(params: &Params, opts: &BifurcationOptions) -> Result<Bifurca
         .iter()
         .map(|&v| opts.parameter.apply(params, v))
         .collect::<Result<_, _>>()?;
+    crate::sweep::check_fixed_steps(&sets, &opts.point)?;
     let n = grid.len();
     let chunks = opts.chunks.min(n).max(1);
     let tasks: Vec<(Direction, usize)> = [Direction::Up, Direction::Down]

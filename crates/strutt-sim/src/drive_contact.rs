@@ -700,9 +700,44 @@ pub fn run<K: Kinematics>(
 }
 
 /// RK4 step (s) for the nonlinear drive: h ω_max = `wh` (ω_max of the stiffest state).
+/// Natural frequencies only: a run at speed also needs [`default_step_at`].
 pub fn default_step(model: &DriveModel, wh: f64) -> f64 {
     let lin = crate::drive_forced::DriveLinear::new(model, 1.0).expect("1 rpm is valid");
     wh / lin.omega_max()
+}
+
+/// Highest harmonic order of the mesh excitation (stiffness and STE) of any engaged mesh:
+/// a Fourier stiffness's or the STE's largest order with a non-zero amplitude; 1 for a
+/// cosine, and for piecewise shapes (their jumps are not harmonics; the mesh frequency is
+/// still to be resolved).
+pub fn excitation_order(model: &DriveModel) -> f64 {
+    let mut j: u32 = 1;
+    for m in model.meshes.iter().flatten() {
+        if let strutt_model::MeshStiffness::Fourier { harmonics } = &m.shape {
+            for h in harmonics.iter().filter(|h| h.amplitude != 0.0) {
+                j = j.max(h.order);
+            }
+        }
+        for h in m.ste.iter().filter(|h| h.amplitude != 0.0) {
+            j = j.max(h.order);
+        }
+    }
+    f64::from(j)
+}
+
+/// Fastest frequency (rad/s) a run at pinion speeds up to `rpm_max` must resolve: the largest
+/// natural frequency ω_max and the highest excitation harmonic j_max ω_e, ω_e = 2π z_p n/60
+/// the mesh frequency (at high speed the excitation is faster than any free vibration).
+pub fn fastest_frequency(model: &DriveModel, rpm_max: f64) -> f64 {
+    let lin = crate::drive_forced::DriveLinear::new(model, 1.0).expect("1 rpm is valid");
+    let we = 2.0 * PI * f64::from(model.pinion_teeth) * rpm_max / 60.0;
+    lin.omega_max().max(excitation_order(model) * we)
+}
+
+/// RK4 step (s) for a nonlinear run at pinion speeds up to `rpm_max`: h ω = `wh` with ω the
+/// [`fastest_frequency`].
+pub fn default_step_at(model: &DriveModel, wh: f64, rpm_max: f64) -> f64 {
+    wh / fastest_frequency(model, rpm_max)
 }
 
 /// One speed of a nonlinear speed sweep.

@@ -315,9 +315,15 @@ impl<'a> DriveLinear<'a> {
     /// Time grid over one period (segment breaks on the grid).
     pub fn grid(&self, opts: &PeriodicOptions) -> Vec<f64> {
         let t = self.period();
+        // Steps resolve the fastest free vibration and the highest excitation harmonic
+        // j_max ω_e (ω_e T = 2π): n ≥ max(ω_max, j_max ω_e) T / wh, at least 64.
         let n_total = opts
             .steps
-            .unwrap_or_else(|| ((self.omega_max() * t / opts.wh).ceil() as usize).max(64));
+            .unwrap_or_else(|| {
+                let exc = crate::drive_contact::excitation_order(self.model) * 2.0 * PI;
+                ((self.omega_max() * t).max(exc) / opts.wh).ceil() as usize
+            })
+            .max(if opts.steps.is_some() { 1 } else { 64 });
         let b = self.breaks();
         let mut grid = vec![0.0];
         for w in b.windows(2) {

@@ -6,7 +6,7 @@
 // Small dense vectors and matrices indexed as in the formulas.
 #![allow(clippy::needless_range_loop)]
 
-use crate::drive_contact::{DriveContact, DriveHistory, Reversal, default_step, run};
+use crate::drive_contact::{DriveContact, DriveHistory, Reversal, default_step_at, run};
 use crate::drive_forced::{
     ARCSEC_PER_RAD, DriveForcedError, DriveLinear, PeriodicOptions, periodic_parts,
 };
@@ -104,6 +104,11 @@ pub struct ReverseStudyResult {
     /// The drive with its pre-load; with half the required pre-load; a single pinion
     /// (mesh B removed, no pre-load) with the same backlash.
     pub runs: Vec<ReverseRun>,
+    /// Statics of the drive (case pre-load) at rest before the reversal (load T_L).
+    pub at_rest_before: strutt_model::drive::Statics,
+    /// Statics of the drive at rest after the reversal (load −T_L): which meshes then carry
+    /// the load and which open.
+    pub at_rest_after: strutt_model::drive::Statics,
 }
 
 /// Static ∂φ_G/∂T_L (rad per N m) with the present meshes in contact.
@@ -198,7 +203,9 @@ pub fn reverse_one(
         y0[i] = pp.y[0][i] * tp + pp.y[0][STATE + i];
     }
     let sys = DriveContact::new(model, kin);
-    let h0 = default_step(model, opts.wh);
+    // The step resolves the free vibrations and the mesh excitation at the initial speed
+    // (the fastest of the run: the reversal passes through lower speeds).
+    let h0 = default_step_at(model, opts.wh, opts.speed_rpm);
     let n = (opts.duration / h0).ceil() as usize;
     let h = opts.duration / n as f64;
     let every = (n / opts.samples).max(1);
@@ -267,7 +274,10 @@ pub fn reverse_study(
         (model.clone(), "drive (case pre-load)".to_string()),
         (
             half,
-            format!("drive, half the required pre-load ({:.4} N m)", 0.5 * req),
+            format!(
+                "drive, half the required pre-load ({} N m)",
+                strutt_model::view::sig4(0.5 * req)
+            ),
         ),
         (single, "single pinion, same backlash".to_string()),
     ];
@@ -276,9 +286,19 @@ pub fn reverse_study(
         .par_iter()
         .map(|(m, l)| reverse_one(m, opts, l))
         .collect::<Result<Vec<_>, _>>()?;
+    let mut reversed = model.clone();
+    reversed.load_torque = -model.load_torque;
+    let statics_of = |m: &DriveModel| {
+        m.statics().map_err(|e| DriveForcedError::Numerical {
+            rpm: opts.speed_rpm,
+            what: format!("statics: {e}"),
+        })
+    };
     Ok(ReverseStudyResult {
         options: *opts,
         required_preload: req,
         runs,
+        at_rest_before: statics_of(model)?,
+        at_rest_after: statics_of(&reversed)?,
     })
 }

@@ -91,6 +91,37 @@ pub fn check_study_work(
     Ok(())
 }
 
+/// Refuse a fixed `steps_per_period` too coarse for any of the parameter sets `sets`: the
+/// step h = T/m must resolve the fastest natural or excitation frequency ω as a simulation's
+/// user step must (ω·h ≤ [`crate::simulate::MAX_STEP_OMEGA`]); the error gives the smallest
+/// m that does. Without a fixed m the default per point always resolves it.
+pub fn check_fixed_steps<'a>(
+    sets: impl IntoIterator<Item = &'a Params>,
+    opts: &PointOptions,
+) -> Result<(), StudyError> {
+    let Some(m) = opts.steps_per_period else {
+        return Ok(());
+    };
+    let mut need = 0usize;
+    for p in sets {
+        let w = crate::simulate::fastest_frequency(p);
+        // ω·h = ω T / m ≤ MAX_STEP_OMEGA  ⇔  m ≥ ω T / MAX_STEP_OMEGA.
+        let m_min = (w * p.period() / crate::simulate::MAX_STEP_OMEGA).ceil() as usize;
+        need = need.max(m_min);
+    }
+    if m < need {
+        return Err(StudyError::invalid(
+            "steps_per_period",
+            m,
+            &format!(
+                "at least {need}: the RK4 step T/m must resolve the fastest natural or excitation frequency ω of every point (ω·T/m ≤ {}, as for `strutt simulate --step`)",
+                crate::simulate::MAX_STEP_OMEGA
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// |x| beyond this counts as divergence whatever the parameters (unbounded growth in a
 /// parametric resonance; the backstop for ζ = 0, where [`divergence_bound`] has no bound).
 pub const DIVERGENCE_LIMIT: f64 = 1e100;
@@ -997,6 +1028,8 @@ pub fn sweep(params: &Params, opts: &SweepOptions) -> Result<SweepResult, StudyE
         "omega",
     )?;
     let up_w = opts.omega.values();
+    let sets: Vec<Params> = up_w.iter().map(|&w| params.with_omega(w)).collect();
+    check_fixed_steps(&sets, &opts.point)?;
     let mut down_w = up_w.clone();
     down_w.reverse();
     let (up, down) = rayon::join(
