@@ -576,3 +576,52 @@ fn contact_reports_are_consistent() {
         }
     }
 }
+/// Continuation over speed: sweeping the all-closed branch up from 480 rpm, the first
+/// contact change located by the sweep (bisection on the event count, to 1e-3 rpm) is where
+/// the linear engine's required pre-load (`preload_at`, the exact superposition of the
+/// all-closed orbits, an independent computation) equals the case's 25 N m: the orbit grazes
+/// exactly when the pre-load stops being enough. Tolerance 0.01 N m (the required pre-load
+/// changes by well under 10 N m per rpm there, over a 1e-3 rpm bracket).
+#[test]
+fn sweep_locates_the_loss_of_contact_where_the_preload_runs_out() {
+    use strutt_train::contact::{Crossing, SweepOptions, continue_in_speed};
+    let train = robot_joint();
+    let p = train.preload_magnitude();
+    let rpms: Vec<f64> = (0..=6).map(|i| 480.0 + 20.0 * i as f64).collect();
+    let t0 = std::time::Instant::now();
+    let br = continue_in_speed(
+        &train,
+        p,
+        &rpms,
+        None,
+        &ContactOptions::default(),
+        &ShootingOptions::default(),
+        &SweepOptions::default(),
+    )
+    .unwrap();
+    let first = br
+        .crossings
+        .iter()
+        .find(|c| c.kind == Crossing::ContactChange)
+        .expect("a contact change");
+    let req = strutt_train::preload::preload_at(&train, first.rpm, &ForcedOptions::default())
+        .unwrap()
+        .required
+        .unwrap();
+    eprintln!(
+        "sweep 480–600 rpm: {} points, {} crossings {:?}, stop {:?}, {:?}; first contact change at {:.4} rpm (±{:.1e}), required pre-load there {req:.6} N m (− case {:.2e})",
+        br.points.len(),
+        br.crossings.len(),
+        br.crossings
+            .iter()
+            .map(|c| (c.kind, c.rpm))
+            .collect::<Vec<_>>(),
+        br.stop.as_ref().map(|s| (s.rpm, s.mu_nearest_one)),
+        t0.elapsed(),
+        first.rpm,
+        first.width,
+        req - p
+    );
+    assert!(first.width <= 1e-3);
+    assert!((req - p).abs() <= 0.01, "{req} vs {p}");
+}

@@ -219,10 +219,35 @@ fn state_code(s: ContactState) -> u64 {
 /// A subinterval's closed form: Krylov terms, length, start τ, stiffness segment.
 #[derive(Debug, Clone, Copy)]
 struct Sub<'a> {
-    w: &'a [f64],
+    polys: &'a [MeshPoly],
     len: f64,
     tau0: f64,
     seg: usize,
+}
+
+/// The homogeneous-and-forced closed form of one mesh's deflection on a subinterval, as
+/// scalar polynomials in x ∈ [0, 1]: ĝ·r(x) = Σ x^j a_j, ĝ·r_τ(x) = Σ x^j b_j (the STE is
+/// added separately).
+#[derive(Debug, Clone)]
+pub(crate) struct MeshPoly {
+    a: [f64; TERMS + 1],
+    b: [f64; TERMS + 1],
+}
+
+impl MeshPoly {
+    /// (ĝ·r, ĝ·r_τ, ĝ·r_ττ) at x on a subinterval of length L.
+    #[inline]
+    fn at(&self, x: f64, len: f64) -> (f64, f64, f64) {
+        let (mut p, mut v, mut dv) = (0.0, 0.0, 0.0);
+        for j in (0..=TERMS).rev() {
+            p = p * x + self.a[j];
+            v = v * x + self.b[j];
+            if j >= 1 {
+                dv = dv * x + j as f64 * self.b[j];
+            }
+        }
+        (p, v, dv / len)
+    }
 }
 
 /// The mesh signals at one instant: u, u_τ, u_ττ (τ derivatives).
@@ -677,21 +702,45 @@ impl ContactModel {
         }
     }
 
+    /// The deflection polynomials of every mesh from the Krylov terms.
+    fn mesh_polys(&self, w: &[f64]) -> Vec<MeshPoly> {
+        let (nr, nz) = (self.nr, self.nz);
+        self.g
+            .iter()
+            .map(|g| {
+                let mut p = MeshPoly {
+                    a: [0.0; TERMS + 1],
+                    b: [0.0; TERMS + 1],
+                };
+                for j in 0..=TERMS {
+                    let wj = &w[j * nz..(j + 1) * nz];
+                    for i in 0..nr {
+                        p.a[j] += g[i] * wj[i];
+                        p.b[j] += g[i] * wj[nr + i];
+                    }
+                }
+                p
+            })
+            .collect()
+    }
+
+    /// u, u_τ, u_ττ of mesh m at x on a subinterval (deflection polynomials and STE).
+    #[inline]
+    fn poly_signal(&self, poly: &MeshPoly, m: usize, x: f64, len: f64, tau0: f64) -> MeshSignal {
+        let (p, v, dv) = poly.at(x, len);
+        let e = self.ste(m, tau0 + x * len);
+        MeshSignal {
+            u: p - e[0],
+            du: v - e[1],
+            ddu: dv - e[2],
+        }
+    }
+
     /// Event function (h, dh/dτ) of mesh m (drive or back) at x on a subinterval.
-    fn event_fn(
-        &self,
-        sub: &Sub<'_>,
-        x: f64,
-        m: usize,
-        drive: bool,
-        buf: &mut [Vec<f64>; 2],
-    ) -> (f64, f64) {
-        let Sub { w, len, tau0, seg } = *sub;
-        let [z, dz] = buf;
-        self.eval(w, x, len, z, dz);
-        let s = self.signal(m, tau0 + x * len, z, dz);
+    fn event_fn(&self, sub: &Sub<'_>, x: f64, m: usize, drive: bool) -> (f64, f64) {
+        let s = self.poly_signal(&sub.polys[m], m, x, sub.len, sub.tau0);
         let ws = self.omega_s;
-        let l = self.law(m, seg);
+        let l = self.law(m, sub.seg);
         // Physical rates: u' = ω_s u_τ, u'' = ω_s² u_ττ; dh/dτ = (dh/dt) / ω_s.
         let (du, ddu) = (s.du * ws, s.ddu * ws * ws);
         if drive {
@@ -766,7 +815,6 @@ impl ContactModel {
         let mut pieces = Vec::new();
         let mut subintervals = 0usize;
         let mut log_det_steps = 0.0;
-        let mut buf = [vec![0.0; nz], vec![0.0; nz]];
         let mut zt = vec![0.0; nz];
         let mut dzt = vec![0.0; nz];
         let first_seg = self.segment_at(tau_a);
@@ -793,11 +841,12 @@ impl ContactModel {
                 }
                 let w = self.krylov(cfg, &z, len);
                 // Earliest contact event in (0, 1] of this subinterval.
-                let mut hit: Option<f64> = None;
-                if events_on {
-                    hit = self.find_event(&w, len, tau, seg, &state, &mut buf);
-                }
-                let x_end = hit.unwrap_or(1.0);
+                let hit = if events_on {
+                    self.find_event(&w, len, tau, seg, &state)
+                } else {
+                    None
+                };
+                let x_end = hit.as_ref().map_or(1.0, |h| h.0);
                 self.eval(&w, x_end, len, &mut zt, &mut dzt);
                 if record {
                     pieces.push(Piece {
@@ -830,18 +879,25 @@ impl ContactModel {
                 };
                 z.copy_from_slice(&zt);
                 self.reset_forcing(&mut z, tau_new);
-                if hit.is_some() {
-                    // The new states: every mesh whose event function has changed sign.
+                if let Some((_, crossed)) = &hit {
+                    // The new states: the flank of every event function that crossed at the
+                    // event changes (closes from open, or opens), whatever rounding says.
                     let mut salt: Option<Vec<f64>> = None;
-                    for m in 0..nm {
+                    for &(m, drive_fn) in crossed {
                         let s = self.signal(m, tau_new, &zt, &dzt);
                         let l = self.law(m, seg);
                         let du = s.du * ws;
-                        let new = l.state(s.u, du);
-                        if new == state[m] {
+                        let old = state[m];
+                        let new = match (drive_fn, old) {
+                            (true, ContactState::Contact) | (false, ContactState::BackFlank) => {
+                                ContactState::Open
+                            }
+                            (true, _) => ContactState::Contact,
+                            (false, _) => ContactState::BackFlank,
+                        };
+                        if new == old {
                             continue;
                         }
-                        let old = state[m];
                         // Which surface: the geometric part (u = 0 / v = 0) lets the force
                         // jump by c u'; the force part keeps it continuous.
                         let drive = old == ContactState::Contact || new == ContactState::Contact;
@@ -908,29 +964,27 @@ impl ContactModel {
         })
     }
 
-    /// The Krylov terms of a recorded piece over its own length.
-    pub(crate) fn piece_krylov(&self, p: &Piece, len: f64) -> Vec<f64> {
-        self.krylov(p.cfg, &p.z0, len)
+    /// The deflection polynomials of every mesh on a recorded piece (over its length).
+    pub(crate) fn piece_polys(&self, p: &Piece, len: f64) -> Vec<MeshPoly> {
+        self.mesh_polys(&self.krylov(p.cfg, &p.z0, len))
     }
 
     /// u (m), u_τ, u_ττ of mesh m at x ∈ [0, 1] of a recorded piece.
     pub(crate) fn piece_signal(
         &self,
         p: &Piece,
-        w: &[f64],
+        polys: &[MeshPoly],
         len: f64,
         x: f64,
         m: usize,
     ) -> (f64, f64, f64) {
-        let mut z = vec![0.0; self.nz];
-        let mut dz = vec![0.0; self.nz];
-        self.eval(w, x, len, &mut z, &mut dz);
-        let s = self.signal(m, p.tau0 + x * len, &z, &dz);
+        let s = self.poly_signal(&polys[m], m, x, len, p.tau0);
         (s.u, s.du, s.ddu)
     }
 
     /// The earliest sign change, against the state, of any event function on the
-    /// subinterval: x in (0, 1], taken at the far end of the final bracket (on the new side).
+    /// subinterval: x in (0, 1], taken at the far end of the final bracket (on the new side),
+    /// with the (mesh, working flank?) of every function crossing there.
     fn find_event(
         &self,
         w: &[f64],
@@ -938,18 +992,23 @@ impl ContactModel {
         tau0: f64,
         seg: usize,
         state: &[ContactState],
-        buf: &mut [Vec<f64>; 2],
-    ) -> Option<f64> {
+    ) -> Option<(f64, Vec<(usize, bool)>)> {
         let nm = self.meshes();
-        let sub = Sub { w, len, tau0, seg };
+        let polys = self.mesh_polys(w);
+        let sub = Sub {
+            polys: &polys,
+            len,
+            tau0,
+            seg,
+        };
         let dx = 1.0 / SAMPLES as f64;
         // Previous samples per (mesh, flank): (h, h').
         let mut prev: Vec<[(f64, f64); 2]> = (0..nm)
-            .map(|m| [true, false].map(|d| self.event_fn(&sub, 0.0, m, d, buf)))
+            .map(|m| [true, false].map(|d| self.event_fn(&sub, 0.0, m, d)))
             .collect();
         for i in 1..=SAMPLES {
             let (xa, xb) = ((i - 1) as f64 * dx, i as f64 * dx);
-            let mut best: Option<f64> = None;
+            let mut roots: Vec<(f64, usize, bool)> = Vec::new();
             for m in 0..nm {
                 for (fi, drive) in [true, false].into_iter().enumerate() {
                     let inside = if drive {
@@ -957,10 +1016,10 @@ impl ContactModel {
                     } else {
                         state[m] == ContactState::BackFlank
                     };
-                    let (ha, da) = prev[m][fi];
-                    let (hb, db) = self.event_fn(&sub, xb, m, drive, buf);
+                    let (_, da) = prev[m][fi];
+                    let (hb, db) = self.event_fn(&sub, xb, m, drive);
                     prev[m][fi] = (hb, db);
-                    let f = |x: f64, b: &mut [Vec<f64>; 2]| self.event_fn(&sub, x, m, drive, b);
+                    let f = |x: f64| self.event_fn(&sub, x, m, drive);
                     let crossed = |h: f64| (h > 0.0) != inside;
                     let mut bracket = None;
                     if crossed(hb) {
@@ -970,21 +1029,27 @@ impl ContactModel {
                         // surface (h' from towards to away), located, checked.
                         let towards = |d: f64| if inside { d < 0.0 } else { d > 0.0 };
                         if towards(da) && !towards(db) && db != da {
-                            let xm = bisect_rate(xa, xb, |x| f(x, buf).1, inside);
-                            if crossed(f(xm, buf).0) {
+                            let xm = bisect_rate(xa, xb, |x| f(x).1, inside);
+                            if crossed(f(xm).0) {
                                 bracket = Some((xa, xm));
                             }
                         }
                     }
                     if let Some((a, b)) = bracket {
-                        let _ = ha;
-                        let x = illinois(a, b, |x| f(x, buf).0, inside);
-                        best = Some(best.map_or(x, |v: f64| v.min(x)));
+                        let x = illinois(a, b, |x| f(x).0, inside);
+                        roots.push((x, m, drive));
                     }
                 }
             }
-            if best.is_some() {
-                return best;
+            if let Some(x) = roots.iter().map(|r| r.0).reduce(f64::min) {
+                // Every function crossing within rounding of the earliest root.
+                let tol = 8.0 * f64::EPSILON;
+                let crossed = roots
+                    .iter()
+                    .filter(|r| r.0 <= x + tol)
+                    .map(|r| (r.1, r.2))
+                    .collect();
+                return Some((x, crossed));
             }
         }
         None

@@ -37,17 +37,23 @@
 //! (segment exponentials and saltation matrices), started from the all-closed linear orbit;
 //! Floquet multipliers and the verdict from the monodromy; per mesh the contact timeline,
 //! separation fraction, impacts and the located extrema of force and deflection.
+//!
+//! **Over speed** ([`sweep`]): natural-parameter continuation with step halving; flips,
+//! Neimark–Sacker points and contact changes located by bisection; a fold stops the sweep
+//! with the multiplier nearest +1.
 
 pub mod flow;
 pub mod law;
 mod linalg;
 pub mod orbit;
+pub mod sweep;
 
 pub use flow::{ContactEvent, ContactModel, ContactOptions, PeriodWalk, WalkMode};
 pub use law::{DampingLaw, MeshLaw};
 pub use orbit::{
     ContactOrbit, MeshContact, ShootingOptions, StateInterval, periodic_orbit, periodic_orbit_from,
 };
+pub use sweep::{Branch, Crossing, Located, Stop, SweepOptions, continue_in_speed};
 
 use thiserror::Error;
 

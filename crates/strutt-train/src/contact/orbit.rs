@@ -20,7 +20,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use super::ContactError;
-use super::flow::{ContactEvent, ContactModel, ContactOptions, Piece, WalkMode};
+use super::flow::{ContactEvent, ContactModel, ContactOptions, MeshPoly, Piece, WalkMode};
 use super::linalg::Lu;
 use crate::forced::Extrema;
 use num_complex::Complex64;
@@ -492,7 +492,7 @@ fn mesh_report(
 fn signal_at(
     model: &ContactModel,
     p: &Piece,
-    w: &[f64],
+    w: &[MeshPoly],
     m: usize,
     sig: Signal,
     x: f64,
@@ -525,7 +525,7 @@ fn piece_extrema(model: &ContactModel, p: &Piece, m: usize, sig: Signal, acc: &m
         return;
     }
     let ws = model.omega_s;
-    let w = model.piece_krylov(p, len);
+    let w = model.piece_polys(p, len);
     let t_of = |x: f64| (p.tau0 + x * len) / ws;
     let (va, ra) = signal_at(model, p, &w, m, sig, 0.0);
     acc.add(va, t_of(0.0));
