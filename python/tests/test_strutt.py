@@ -245,6 +245,22 @@ class Errors(unittest.TestCase):
         self.assertIn("inertia", cm.exception.field)
         self.assertEqual(cm.exception.value, "-6")
 
+    def test_overrides_as_the_cli(self):
+        # case.with_overrides(mesh_phase=γ) is the CLI's `--mesh-phase γ` on the same case.
+        p = case_path("robot_joint")
+        code, out, err = cli("floquet", p, "--rpm", "480", "--mesh-phase", "0.25", "--json")
+        if code == 2 and "mesh-phase" in err:
+            self.skipTest("this CLI does not take --mesh-phase on a [train] case")
+        self.assertEqual(code, 0, err)
+        r = strutt.floquet(self.case.with_overrides(mesh_phase=0.25), 480)
+        self.assertEqual(r.to_json(), out)
+        with self.assertRaises(strutt.InputError) as cm:
+            self.case.with_overrides(mesh_phase=1.0)
+        self.assertEqual(cm.exception.field, "mesh_phase")
+        with self.assertRaises(strutt.InputError) as cm:
+            self.case.with_overrides(kappa=0.1)  # rectangular meshes: --kappa is refused
+        self.assertEqual(cm.exception.field, "kappa")
+
     def test_tolerance(self):
         with self.assertRaises(strutt.InputError) as cm:
             strutt.floquet(self.case, 480, tolerance=0.5)

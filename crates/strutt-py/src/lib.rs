@@ -361,6 +361,29 @@ impl PyCase {
         d.set_item("rpm_range", self.rpm_range())?;
         Ok(d.into_any())
     }
+    /// The case with `kappa` (κ of every cosine mesh, [0, 1]) and/or `mesh_phase` (γ of
+    /// `mesh`, mesh cycles in [0, 1); default mesh: the second of a two-mesh train) applied,
+    /// checked as the CLI's `--kappa`, `--mesh-phase` and `--mesh`.
+    #[pyo3(signature = (*, kappa=None, mesh_phase=None, mesh=None))]
+    fn with_overrides(
+        &self,
+        py: Python<'_>,
+        kappa: Option<f64>,
+        mesh_phase: Option<f64>,
+        mesh: Option<String>,
+    ) -> PyResult<PyCase> {
+        let o = strutt_study::Overrides {
+            kappa,
+            mesh_phase,
+            mesh,
+        };
+        let case = (*self.case).clone();
+        let case = detached(py, || case.with_overrides(&o))?;
+        Ok(PyCase {
+            case: Arc::new(case),
+            source: self.source.clone(),
+        })
+    }
     fn __repr__(&self) -> String {
         let t = &self.case.train;
         format!(
