@@ -1066,18 +1066,12 @@ impl PeriodicOrbit {
                             harm[h] += acc * wc;
                         }
                     }
-                    // Left Krylov vectors ℓ_j = (Aᵀ)^j ℓ: ℓ·e^{Aσ} h = Σ_j σ^j/j! ℓ_j·h.
-                    let mut lk = vec![0.0; POWERS * ns];
+                    // Left Krylov vectors ℓ_j = (Aᵀ)^j ℓ: ℓ·e^{Aσ} h = Σ_j σ^j/j! ℓ_j·h. The
+                    // first DERIVS (the node values) now, the rest on the first evaluation off
+                    // a node (most subintervals never need them).
+                    let mut lk = vec![0.0; DERIVS * ns];
                     lk[..ns].copy_from_slice(&l);
-                    for j in 1..POWERS {
-                        for i in 0..ns {
-                            let mut acc = 0.0;
-                            for k in 0..ns {
-                                acc += s.a[k * ns + i] * lk[(j - 1) * ns + k];
-                            }
-                            lk[j * ns + i] = acc;
-                        }
-                    }
+                    krylov_rows(&s.a, ns, &mut lk, 1);
                     // The combined homogeneous states at the nodes (borrowed, with its weight,
                     // when one case carries the combination).
                     let used: Vec<usize> = (0..w.len()).filter(|&c| w[c] != 0.0).collect();
@@ -1104,6 +1098,8 @@ impl PeriodicOrbit {
                                 .map(|(c, nu)| (*nu, c))
                                 .collect(),
                             lk,
+                            lk_all: std::cell::OnceCell::new(),
+                            a: &s.a,
                             h,
                             scale,
                             ns,
@@ -1244,8 +1240,12 @@ enum SigKind<'a> {
     Poly {
         konst: f64,
         harm: Vec<(f64, C64)>,
-        /// ℓ_j = (Aᵀ)^j ℓ, [j][ns].
+        /// ℓ_j = (Aᵀ)^j ℓ, [j][ns], j < DERIVS.
         lk: Vec<f64>,
+        /// Every ℓ_j, j < POWERS (formed on first use from `lk` and `a`).
+        lk_all: std::cell::OnceCell<Vec<f64>>,
+        /// The segment's state matrix A (ns × ns, row-major).
+        a: &'a [f64],
         /// Homogeneous state at the nodes, [node][ns], times `scale`.
         h: std::borrow::Cow<'a, [f64]>,
         scale: f64,
@@ -1258,6 +1258,46 @@ enum SigKind<'a> {
         coef: Vec<C64>,
         force: Option<(Vec<C64>, f64, f64)>,
     },
+}
+
+impl SigPiece<'_> {
+    /// Every left Krylov vector ℓ_j, j < POWERS, of a polynomial piece (formed once).
+    fn krylov(&self) -> &[f64] {
+        let SigKind::Poly {
+            lk, lk_all, a, ns, ..
+        } = &self.kind
+        else {
+            unreachable!("Krylov vectors of a Fourier piece")
+        };
+        lk_all.get_or_init(|| {
+            let mut all = vec![0.0; POWERS * ns];
+            all[..lk.len()].copy_from_slice(lk);
+            krylov_rows(a, *ns, &mut all, lk.len() / ns);
+            all
+        })
+    }
+}
+
+/// Rows `from..` of ℓ_j = (Aᵀ)^j ℓ in `lk` ([j][ns]) from the rows before them.
+fn krylov_rows(a: &[f64], ns: usize, lk: &mut [f64], from: usize) {
+    // Aᵀ row-major (contiguous rows for the products below; the same sums in the same order).
+    let mut at = vec![0.0; ns * ns];
+    for i in 0..ns {
+        for k in 0..ns {
+            at[i * ns + k] = a[k * ns + i];
+        }
+    }
+    for j in from..lk.len() / ns {
+        let (prev, cur) = lk.split_at_mut(j * ns);
+        let prev = &prev[(j - 1) * ns..j * ns];
+        for (c, row) in cur[..ns].iter_mut().zip(at.chunks_exact(ns)) {
+            let mut acc = 0.0;
+            for (x, y) in row.iter().zip(prev) {
+                acc += x * y;
+            }
+            *c = acc;
+        }
+    }
 }
 
 /// A periodic signal in closed form: evaluation with derivatives anywhere, located extrema,
@@ -1308,19 +1348,20 @@ impl Signal<'_> {
                 h,
                 scale,
                 ns,
+                ..
             } => {
                 let ns = *ns;
                 let hn = &h[node * ns..(node + 1) * ns];
-                let coef = |j: usize| scale * dot(&lk[j * ns..(j + 1) * ns], hn);
                 let mut out = [0.0; DERIVS];
                 if sigma == 0.0 {
                     for d in 0..DERIVS {
-                        out[d] = coef(d);
+                        out[d] = scale * dot(&lk[d * ns..(d + 1) * ns], hn);
                     }
                 } else {
+                    let lk = pc.krylov();
                     let mut a = [0.0; POWERS];
                     for j in 0..POWERS {
-                        a[j] = coef(j);
+                        a[j] = scale * dot(&lk[j * ns..(j + 1) * ns], hn);
                     }
                     for d in 0..DERIVS {
                         // Σ_j a_{j+d} σ^j / j!  (Horner)
@@ -1485,10 +1526,10 @@ impl Local<'_> {
         let SigKind::Poly {
             konst,
             harm,
-            lk,
             h,
             scale,
             ns,
+            ..
         } = &pc.kind
         else {
             return self.sig.eval(self.p, self.node, sigma);
@@ -1498,6 +1539,7 @@ impl Local<'_> {
         }
         let ns = *ns;
         let a = self.coef.get_or_init(|| {
+            let lk = pc.krylov();
             let hn = &h[self.node * ns..(self.node + 1) * ns];
             let mut a = [0.0; POWERS];
             for j in 0..POWERS {
@@ -1539,8 +1581,8 @@ pub(crate) fn critical_points(
     fa: &[f64; DERIVS],
     fb: &[f64; DERIVS],
     rising: f64,
-) -> Vec<f64> {
-    let mut out = Vec::new();
+) -> Roots {
+    let mut out = Roots::default();
     let g = |s: f64| {
         let v = f(s);
         (v[d], v[d + 1])
@@ -1568,6 +1610,29 @@ pub(crate) fn critical_points(
         }
     }
     out
+}
+
+/// At most three points in (0, δ) found by [`critical_points`], in the order found (no
+/// allocation).
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct Roots {
+    v: [f64; 3],
+    n: usize,
+}
+
+impl Roots {
+    fn push(&mut self, x: f64) {
+        self.v[self.n] = x;
+        self.n += 1;
+    }
+}
+
+impl IntoIterator for Roots {
+    type Item = f64;
+    type IntoIter = std::iter::Take<std::array::IntoIter<f64, 3>>;
+    fn into_iter(self) -> Self::IntoIter {
+        self.v.into_iter().take(self.n)
+    }
 }
 
 /// The root of g in [a, b] (g(a) g(b) < 0) by Newton steps kept inside the bracket, with

@@ -242,12 +242,18 @@ fn ratio_bounds(a: &Signal, b: &Signal) -> RatioBounds {
             out.never = Some(t);
         }
     };
-    // Pass 1: every node (exact values; the cheap part).
+    // Pass 1: every node (exact values; the cheap part). A node inside a piece ends one
+    // subinterval and starts the next: evaluated once (the same call, the same bits).
     let subs = a.subintervals_pub();
     let mut ends = Vec::with_capacity(subs.len());
+    let mut prev: Option<(usize, usize, [f64; 4], [f64; 4])> = None;
     for &(p, node, delta) in &subs {
-        let (a0, b0) = (a.eval(p, node, 0.0), b.eval(p, node, 0.0));
+        let (a0, b0) = match prev {
+            Some((pp, pn, pa, pb)) if pp == p && pn == node => (pa, pb),
+            _ => (a.eval(p, node, 0.0), b.eval(p, node, 0.0)),
+        };
         let (a1, b1) = (a.eval(p, node + 1, 0.0), b.eval(p, node + 1, 0.0));
+        prev = Some((p, node + 1, a1, b1));
         take(&mut out, a.time(p, node, 0.0), a0[0], b0[0]);
         take(&mut out, a.time(p, node, delta), a1[0], b1[0]);
         ends.push((a0, b0, a1, b1));
@@ -259,7 +265,8 @@ fn ratio_bounds(a: &Signal, b: &Signal) -> RatioBounds {
         let fb = |s: f64| lb.eval(s);
         // Zeros of b: a sign change, or a dip of |b| that may reach zero (|b| falling at
         // the left end, rising at the right, and within one subinterval of slope of zero).
-        let mut cuts = vec![0.0];
+        let mut cuts = Cuts::default();
+        cuts.push(0.0);
         let dip = b0[0] * b0[1] < 0.0
             && b1[0] * b1[1] > 0.0
             && b0[0].abs().min(b1[0].abs()) <= delta * b0[1].abs().max(b1[1].abs());
@@ -274,7 +281,7 @@ fn ratio_bounds(a: &Signal, b: &Signal) -> RatioBounds {
                 }
             }
         }
-        if cuts.len() == 1 && b0[0] * b1[0] > 0.0 {
+        if cuts.n == 1 && b0[0] * b1[0] > 0.0 {
             // b keeps its sign: R = −a/b is smooth here. R' = −N/b², N = a' b − a b'. An
             // interior extremum exceeds the ends by less than δ (|R'(0)| + |R'(δ)|) (twice
             // the bound of a quadratic bump), so a subinterval that cannot beat the bound
@@ -298,6 +305,7 @@ fn ratio_bounds(a: &Signal, b: &Signal) -> RatioBounds {
             }
         }
         cuts.push(delta);
+        let cuts = &mut cuts.v[..cuts.n];
         cuts.sort_by(f64::total_cmp);
         for w in cuts.windows(2) {
             let (l, r) = (w[0], w[1]);
@@ -325,6 +333,20 @@ fn ratio_bounds(a: &Signal, b: &Signal) -> RatioBounds {
         }
     }
     out
+}
+
+/// The cut points of one subinterval: 0, the zeros of b inside (at most three), δ.
+#[derive(Default)]
+struct Cuts {
+    v: [f64; 5],
+    n: usize,
+}
+
+impl Cuts {
+    fn push(&mut self, x: f64) {
+        self.v[self.n] = x;
+        self.n += 1;
+    }
 }
 
 /// Range of the cubic Hermite interpolant of (y₀, y₀') at 0 and (y₁, y₁') at δ on [0, δ].

@@ -29,21 +29,61 @@ pub fn mat_vec(a: &[f64], x: &[f64], y: &mut [f64]) {
     }
 }
 
-/// C = A B (n×n).
+/// C = A B (n×n): c_ij = Σ_k a_ik b_kj, k ascending (zero a_ik skipped); fixed-size code
+/// for the small state dimensions (the same sums in the same order).
 pub fn mat_mul(a: &[f64], b: &[f64], n: usize) -> Vec<f64> {
     let mut c = vec![0.0; n * n];
-    for i in 0..n {
-        for k in 0..n {
-            let aik = a[i * n + k];
+    mat_mul_into(a, b, n, &mut c);
+    c
+}
+
+/// C = A B into `c` (n×n, overwritten), as [`mat_mul`].
+pub fn mat_mul_into(a: &[f64], b: &[f64], n: usize, c: &mut [f64]) {
+    match n {
+        2 => mat_mul_fixed::<2>(a, b, c),
+        4 => mat_mul_fixed::<4>(a, b, c),
+        6 => mat_mul_fixed::<6>(a, b, c),
+        8 => mat_mul_fixed::<8>(a, b, c),
+        10 => mat_mul_fixed::<10>(a, b, c),
+        12 => mat_mul_fixed::<12>(a, b, c),
+        _ => {
+            c.fill(0.0);
+            mat_mul_any(a, b, n, c)
+        }
+    }
+}
+
+fn mat_mul_fixed<const N: usize>(a: &[f64], b: &[f64], c: &mut [f64]) {
+    let mut bm = [[0.0; N]; N];
+    for (r, src) in bm.iter_mut().zip(b.chunks_exact(N)) {
+        r.copy_from_slice(src);
+    }
+    for (crow, arow) in c.chunks_exact_mut(N).zip(a.chunks_exact(N)) {
+        let mut row = [0.0; N];
+        for k in 0..N {
+            let aik = arow[k];
             if aik == 0.0 {
                 continue;
             }
-            for j in 0..n {
-                c[i * n + j] += aik * b[k * n + j];
+            for j in 0..N {
+                row[j] += aik * bm[k][j];
+            }
+        }
+        crow.copy_from_slice(&row);
+    }
+}
+
+fn mat_mul_any(a: &[f64], b: &[f64], n: usize, c: &mut [f64]) {
+    for (crow, arow) in c.chunks_exact_mut(n).zip(a.chunks_exact(n)) {
+        for (&aik, brow) in arow.iter().zip(b.chunks_exact(n)) {
+            if aik == 0.0 {
+                continue;
+            }
+            for (cj, bj) in crow.iter_mut().zip(brow) {
+                *cj += aik * bj;
             }
         }
     }
-    c
 }
 
 /// ‖A‖_∞ (largest absolute row sum).
@@ -62,9 +102,10 @@ pub fn expm_short(a: &[f64], n: usize, sigma: f64) -> Vec<f64> {
         sum[i * n + i] = 1.0;
         term[i * n + i] = 1.0;
     }
+    let mut t = vec![0.0; n * n];
     for k in 1..=TAYLOR_TERMS {
         // term_k = term_{k−1} (Aσ) / k
-        let mut t = mat_mul(&term, a, n);
+        mat_mul_into(&term, a, n, &mut t);
         let f = sigma / k as f64;
         let mut big = 0.0f64;
         for v in &mut t {
@@ -74,7 +115,7 @@ pub fn expm_short(a: &[f64], n: usize, sigma: f64) -> Vec<f64> {
         for (s, v) in sum.iter_mut().zip(&t) {
             *s += v;
         }
-        term = t;
+        std::mem::swap(&mut term, &mut t);
         if big < 1e-18 {
             break;
         }
@@ -89,13 +130,16 @@ pub fn mat_pow(a: &[f64], n: usize, mut p: usize) -> Vec<f64> {
         result[i * n + i] = 1.0;
     }
     let mut base = a.to_vec();
+    let mut tmp = vec![0.0; n * n];
     while p > 0 {
         if p & 1 == 1 {
-            result = mat_mul(&result, &base, n);
+            mat_mul_into(&result, &base, n, &mut tmp);
+            std::mem::swap(&mut result, &mut tmp);
         }
         p >>= 1;
         if p > 0 {
-            base = mat_mul(&base, &base, n);
+            mat_mul_into(&base, &base, n, &mut tmp);
+            std::mem::swap(&mut base, &mut tmp);
         }
     }
     result
