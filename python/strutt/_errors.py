@@ -27,6 +27,8 @@ class InputError(StruttError, ValueError):
             e.g. ``rpm``), or None when the parser could not name one.
         value: the offending value as written, or None.
         allowed: the allowed range or values, in words, or None.
+        path: for a case given as a dict, where the refused key is (e.g.
+            ``train.body[0].bogus``); else None.
     """
 
     exit_code = 2
@@ -42,6 +44,7 @@ class InputError(StruttError, ValueError):
         self.field = field
         self.value = value
         self.allowed = allowed
+        self.path: Optional[str] = None
 
 
 class NumericalError(StruttError, ArithmeticError):
