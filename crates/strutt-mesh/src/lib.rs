@@ -13,18 +13,22 @@
 //!   the mesh stiffness k(θ) = dW/dδ at that load, the loaded and the unloaded transmission
 //!   error, the load per tooth pair and along the face ([`solve`]);
 //! * a design study of the excitation against one design variable ([`study`]);
+//! * the excitation the dynamic models take at that load: k̄, the shape and the equivalent
+//!   STE of the linearised mesh ([`dynamics`]);
 //! * the result as a tabulated mesh shape (`strutt_model::MeshStiffness::Tabulated`, mean 1)
 //!   with its Fourier coefficients, which every analysis takes like any other shape.
 //!
 //! Units: mm, µm, N, N/(mm µm) inside; k in N/m in the results. Libraries return data; the
 //! CLI (`strutt mesh`) prints and writes.
 
+pub mod dynamics;
 pub mod geometry;
 pub mod input;
 pub mod pair;
 pub mod solve;
 pub mod study;
 
+pub use dynamics::MeshExcitation;
 pub use geometry::Geometry;
 pub use input::{FlankModification, MeshInput, PairModel, Relief, ReliefShape};
 pub use pair::PairStiffness;

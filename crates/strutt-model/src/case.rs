@@ -53,6 +53,10 @@ pub struct CaseFile {
     pub drive: Option<crate::drive::DriveData>,
     /// Any gear train: bodies, meshes, springs, torques, pre-load ([`crate::train`]).
     pub train: Option<crate::train::TrainInput>,
+    /// The tooth design of the case's gear pair (the `[mesh]` table of `strutt mesh`), kept as
+    /// written: strutt-mesh reads it (the design report's mesh advice).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mesh: Option<serde_json::Value>,
     /// `strutt simulate` options.
     pub simulate: Option<SimulateStudy>,
     /// `strutt floquet` options.

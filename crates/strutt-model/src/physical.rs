@@ -109,6 +109,13 @@ pub enum StiffnessInput {
         #[serde(default)]
         phase: f64,
     },
+    /// k(θ_i) tabulated at θ_i = 2π i / N over one mesh period (any positive scale, e.g. the
+    /// `result.shape.values` of `strutt mesh` or its k in N/m), normalised to mean 1 and
+    /// interpolated linearly; the mean stiffness comes from `mesh_stiffness`.
+    Tabulated {
+        /// The samples (N in [4, 8192], all > 0).
+        values: Vec<f64>,
+    },
 }
 
 /// Direction in which a total backlash is measured.
@@ -227,6 +234,9 @@ pub fn resolve_stiffness(
             Some(MeshStiffness::Cosine { kappa, phase })
         }
         Some(StiffnessInput::Fourier { harmonics }) => Some(MeshStiffness::Fourier { harmonics }),
+        Some(StiffnessInput::Tabulated { values }) => {
+            Some(MeshStiffness::tabulated(&values, &format!("{f}.values"))?)
+        }
         Some(StiffnessInput::Rectangular {
             contact_ratio,
             stiffness_ratio,

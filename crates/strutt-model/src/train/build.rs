@@ -100,6 +100,14 @@ fn build_mesh(
     line_load: Option<f64>,
 ) -> Result<TrainMesh, ModelError> {
     let f = format!("train.mesh[{i}]");
+    if m.design.is_some() {
+        return Err(ModelError::Missing {
+            field: format!("{f}.design"),
+            hint: "a mesh with a tooth design is built by the case loader with the slice model \
+                   (TrainInput::build_designed), not by TrainInput::build"
+                .into(),
+        });
+    }
     let pinion = body_of(bodies, &format!("{f}.pinion"), &m.pinion)?;
     let gear = body_of(bodies, &format!("{f}.gear"), &m.gear)?;
     if pinion == gear {

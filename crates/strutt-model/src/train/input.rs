@@ -103,6 +103,13 @@ pub struct MeshInput {
     /// Mean stiffness by ISO 6336-1 (face width, profile shift…), at this mesh's static load.
     #[serde(default)]
     pub iso6336: Option<Iso6336Input>,
+    /// The tooth design (`[train.mesh.design]`): the `[mesh]` keys of `strutt mesh` except
+    /// `teeth`, `module_mm`, `pressure_angle_deg` (this mesh's) and the load (this mesh's own
+    /// static force). The slice model gives k_m, the shape and the equivalent STE at that
+    /// load, by fixed point with the statics ([`super::design`]); instead of
+    /// `mesh_stiffness`, `iso6336` and `stiffness`. Kept as written: strutt-mesh reads it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub design: Option<serde_json::Value>,
     /// Stiffness shape (the `[gear] stiffness` forms: cosine, Fourier, rectangular with
     /// `stiffness_ratio`, `variation_pp` or `k_max`/`k_min`); default constant.
     #[serde(default)]

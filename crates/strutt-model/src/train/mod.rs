@@ -32,6 +32,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod build;
+pub mod design;
 pub mod input;
 pub mod kinematics;
 pub mod linalg;
