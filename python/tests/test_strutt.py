@@ -51,6 +51,9 @@ def same_bits(a, b):
 
 
 TRAIN_CASES = ("robot_joint", "azimuth_4pinion")
+# Cases whose commands the CLI may route through the gear-train engine (a [drive], a [gear]):
+# compared where its JSON is the gear-train form (has "form"), skipped where it is not.
+OTHER_CASES = ("dual_pinion", "baseline")
 
 
 class MatchesCli(unittest.TestCase):
@@ -63,7 +66,7 @@ class MatchesCli(unittest.TestCase):
             self.fail("same values but different JSON text")
 
     def test_modes(self):
-        for name in TRAIN_CASES + ("baseline",):
+        for name in TRAIN_CASES + OTHER_CASES:
             with self.subTest(case=name):
                 p = case_path(name)
                 code, out, err = cli("modes", p, "--json")
@@ -79,13 +82,15 @@ class MatchesCli(unittest.TestCase):
                 self.assertEqual(r.to_dict(), doc)
 
     def test_floquet(self):
-        for name in TRAIN_CASES:
+        for name in TRAIN_CASES + OTHER_CASES:
             for rpm in (480.0, 726.0):
                 with self.subTest(case=name, rpm=rpm):
                     p = case_path(name)
                     code, out, err = cli("floquet", p, "--rpm", repr(rpm), "--json")
                     self.assertEqual(code, 0, err)
                     doc = json.loads(out)
+                    if "form" not in doc:
+                        self.skipTest(f"the CLI does not route {name} through the gear-train floquet")
                     r = strutt.floquet(strutt.load_case(p), rpm)
                     self.check_text(r.to_json(), out)
                     mu = np.array([complex(a, b) for a, b in doc["multipliers"]])
@@ -99,12 +104,14 @@ class MatchesCli(unittest.TestCase):
                     self.assertTrue(same_bits(r.monodromy, doc["monodromy"]))
 
     def test_response(self):
-        for name in TRAIN_CASES:
+        for name in TRAIN_CASES + OTHER_CASES:
             with self.subTest(case=name):
                 p = case_path(name)
                 code, out, err = cli("response", p, "--rpm", "480", "--json")
                 self.assertIn(code, (0, 1), err)
                 doc = json.loads(out)
+                if "form" not in doc:
+                    self.skipTest(f"the CLI does not route {name} through the gear-train response")
                 case = strutt.load_case(p)
                 if code == 1:
                     # The CLI's exit 1 is CheckFailed, with the result attached.
