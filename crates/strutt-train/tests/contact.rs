@@ -625,3 +625,47 @@ fn sweep_locates_the_loss_of_contact_where_the_preload_runs_out() {
     assert!(first.width <= 1e-3);
     assert!((req - p).abs() <= 0.01, "{req} vs {p}");
 }
+
+/// Timing and coverage of a sweep over the robot joint's whole range (run with
+/// `--ignored`): up and down in 10 rpm steps, prints the work and what was found.
+#[test]
+#[ignore]
+fn sweep_whole_range_timing() {
+    use strutt_train::contact::{SweepOptions, continue_in_speed};
+    let train = robot_joint();
+    let p = train.preload_magnitude();
+    let up: Vec<f64> = (0..=98).map(|i| 20.0 + 10.0 * i as f64).collect();
+    let down: Vec<f64> = up.iter().rev().copied().collect();
+    for (name, rpms) in [("up", up), ("down", down)] {
+        let t0 = std::time::Instant::now();
+        let br = continue_in_speed(
+            &train,
+            p,
+            &rpms,
+            None,
+            &ContactOptions::default(),
+            &ShootingOptions::default(),
+            &SweepOptions::default(),
+        )
+        .unwrap();
+        let sep: Vec<(f64, f64)> = br
+            .points
+            .iter()
+            .filter(|o| !o.all_closed)
+            .map(|o| (o.rpm, o.meshes[1].separation_fraction))
+            .collect();
+        eprintln!(
+            "{name}: {:?}, {} points, {} with contact loss (first {:?}, last {:?}), crossings {:?}, stop {:?}",
+            t0.elapsed(),
+            br.points.len(),
+            sep.len(),
+            sep.first(),
+            sep.last(),
+            br.crossings
+                .iter()
+                .map(|c| (c.kind, (c.rpm * 1000.0).round() / 1000.0))
+                .collect::<Vec<_>>(),
+            br.stop
+        );
+    }
+}
