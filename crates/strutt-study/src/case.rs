@@ -100,7 +100,10 @@ impl TrainCase {
             .into());
         }
         let (form, train) = if let Some(t) = &file.train {
-            (CaseForm::Train, t.build()?)
+            (
+                CaseForm::Train,
+                crate::design::designed_train(t, None)?.train,
+            )
         } else if let Some(d) = &file.drive {
             let model = d.build()?;
             model.statics()?;

@@ -5,6 +5,9 @@
 //!
 //! - [`case`]: the one loader of every case form (`[train]`, `[drive]`, the single mesh's
 //!   `[gear]`) into a [`strutt_model::train::GearTrain`];
+//! - [`design`]: meshes given by their tooth design (slice model at each mesh's own static
+//!   load) and the design study: excitation, K_v, stability headroom, pre-load against one
+//!   design variable;
 //! - [`modes`]: statics, release loads, modes with modal damping, resonances ranked by their
 //!   excitation;
 //! - [`floquet`]: multipliers, ρ ± δρ, verdict, instability type and tongue at one speed;
@@ -18,6 +21,7 @@
 //! - [`speed`]: operating speeds and the work bound every solve checks first.
 
 pub mod case;
+pub mod design;
 pub mod error;
 pub mod floquet;
 pub mod json;
