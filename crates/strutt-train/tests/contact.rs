@@ -626,6 +626,56 @@ fn sweep_locates_the_loss_of_contact_where_the_preload_runs_out() {
     assert!((req - p).abs() <= 0.01, "{req} vs {p}");
 }
 
+/// Inside the hysteresis loop between the folds (617.2 and 629.6 rpm) two periodic orbits
+/// coexist at 625 rpm: the branch continued up from the all-closed orbit at 600 rpm and the
+/// branch continued down from 700 rpm. Both are fixed points of the independent RK4 period
+/// map (as in (a), 1e-8), and they differ (B separated for different fractions).
+#[test]
+fn two_orbits_coexist_between_the_folds() {
+    use strutt_train::contact::{SweepOptions, continue_in_speed};
+    let train = robot_joint();
+    let p = train.preload_magnitude();
+    let up = continue_in_speed(
+        &train,
+        p,
+        &[600.0, 610.0, 620.0, 625.0],
+        None,
+        &ContactOptions::default(),
+        &ShootingOptions::default(),
+        &SweepOptions::default(),
+    )
+    .unwrap();
+    assert!(up.stop.is_none(), "{:?}", up.stop);
+    let lower = up.points.last().unwrap().clone();
+    let upper = continued(&train, 625.0);
+    let fa = lower.meshes[1].separation_fraction;
+    let fb = upper.meshes[1].separation_fraction;
+    eprintln!("625 rpm: B separated {fa:.4} (from below) and {fb:.4} (from above)");
+    assert!((fa - fb).abs() > 0.05, "{fa} {fb}");
+    let model = ContactModel::new(&train, 625.0, p, &ContactOptions::default()).unwrap();
+    for o in [&lower, &upper] {
+        let y0: [f64; 6] = std::array::from_fn(|i| if i < 3 { o.q0[i] } else { o.qdot0[i - 3] });
+        let n1 = (model.tau_period() / 0.02).ceil() as usize;
+        let (ya, _) = reference_period(&train, 625.0, p, y0, n1);
+        let (yb, _) = reference_period(&train, 625.0, p, y0, 2 * n1);
+        let qs = o.q0.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let vs = o
+            .qdot0
+            .iter()
+            .fold(0.0f64, |a, v| a.max(v.abs()))
+            .max(model.omega_s * qs * 1e-3);
+        for i in 0..6 {
+            let rich = (16.0 * yb[i] - ya[i]) / 15.0;
+            let (err, scale) = if i < 3 {
+                ((rich - o.q0[i]).abs(), qs)
+            } else {
+                ((rich - o.qdot0[i - 3]).abs(), vs)
+            };
+            assert!(err <= 1e-8 * scale, "component {i}: {:e}", err / scale);
+        }
+    }
+}
+
 /// Timing and coverage of a sweep over the robot joint's whole range (run with
 /// `--ignored`): up and down in 10 rpm steps, prints the work and what was found.
 #[test]
