@@ -47,13 +47,12 @@ fn floquet_on_the_drive() {
         "instability",
         "liouville_residual",
         "monodromy",
-        "modes",
         "tongue",
         "rpm",
-        "omega",
-        "mesh_phase",
+        "spectral_radius_error",
+        "period_s",
         "statics",
-        "contact_state",
+        "train",
     ] {
         assert!(v.get(key).is_some(), "missing {key}");
     }
@@ -77,7 +76,9 @@ fn floquet_on_the_drive() {
     assert_eq!(w["verdict"], "stable");
     // --omega gives the same point as --rpm (Ω printed and re-read: round-trip exact; ρ to
     // 1e-12 since the rpm ↔ Ω conversion is re-done in floating point).
-    let om = v["omega"].as_f64().unwrap().to_string();
+    // Ω of mesh A = 2π · 24 · rpm / 60 / ω_ref.
+    let omega_ref = v["omega_ref"].as_f64().unwrap();
+    let om = (2.0 * std::f64::consts::PI * 24.0 * 641.0 / 60.0 / omega_ref).to_string();
     let u = json(&[
         "floquet",
         CASE,
@@ -186,7 +187,6 @@ fn mesh_b_open_is_a_finding() {
     // statics find it open and every output says so; the linear tools analyse mesh A alone.
     let p = variant("open", "load_torque = 1000.0", "load_torque = 2000.0");
     let v = json(&["floquet", p.to_str().unwrap(), "--rpm", "100", "--json"]);
-    assert!(v["contact_state"].as_str().unwrap().contains("OPEN"));
     assert_eq!(v["statics"]["state"][1], "open");
     assert_eq!(v["statics"]["force"][1], 0.0);
     let m = json(&["modes", p.to_str().unwrap(), "--json"]);
@@ -237,7 +237,6 @@ fn drive_map_bytes_do_not_depend_on_threads() {
     let b0 = v["boundaries"].as_array().unwrap();
     assert!(!b0.is_empty());
     assert!(b0.iter().all(|b| b["tongue"]["modes"][0] == 0));
-    assert_eq!(v["mirrored_rows"], 3);
 }
 
 #[test]
@@ -260,7 +259,7 @@ fn drive_map_bad_axis_writes_nothing() {
                 "--mesh-phase",
                 "0:1:4",
                 "--shard",
-                "4/4",
+                "5/4",
             ],
             "--shard",
         ),
@@ -373,7 +372,7 @@ fn ok(out: &std::process::Output) {
 }
 
 /// Sharded (rows cut in N runs) and merged drive maps are byte for byte the one-shot map;
-/// a shard count above the computed rows (5 here: γ = 0 … 0.5, mirrors copied) is refused.
+/// a shard count above the rows (8 here) is refused.
 #[test]
 fn drive_map_shards_merge_to_the_one_shot_bytes() {
     let one = tmpdir("shard-one");
@@ -410,8 +409,8 @@ fn drive_map_shards_merge_to_the_one_shot_bytes() {
             assert!(String::from_utf8_lossy(&out.stderr).contains("missing"));
         }
     }
-    let sh = tmpdir("shards-6");
-    let out = run(&map_args(&sh, &["--shard", "1/6"]));
+    let sh = tmpdir("shards-9");
+    let out = run(&map_args(&sh, &["--shard", "1/9"]));
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("--shard"));
 }
@@ -429,14 +428,15 @@ fn drive_map_resumes_to_the_one_shot_bytes() {
     std::fs::create_dir_all(d.join("map.json")).unwrap();
     let out = run(&map_args(&d, &[]));
     assert_ne!(out.status.code(), Some(0));
-    let progress = d.join(".progress");
+    let progress = d.join(".progress").join("map");
     let mut chunks: Vec<_> = std::fs::read_dir(&progress)
         .unwrap()
         .flatten()
         .map(|e| e.path())
         .collect();
     chunks.sort();
-    assert_eq!(chunks.len(), 5, "{chunks:?}");
+    // One chunk per row here (8 rows, at most 16 chunks).
+    assert_eq!(chunks.len(), 8, "{chunks:?}");
     std::fs::remove_file(&chunks[1]).unwrap();
     let bytes = std::fs::read(&chunks[3]).unwrap();
     std::fs::write(&chunks[3], &bytes[..bytes.len() / 2]).unwrap();
@@ -444,7 +444,7 @@ fn drive_map_resumes_to_the_one_shot_bytes() {
     let out = run(&map_args(&d, &[]));
     ok(&out);
     assert!(
-        String::from_utf8_lossy(&out.stderr).contains("resumed: 3 of 5 chunks"),
+        String::from_utf8_lossy(&out.stderr).contains("resumed: 6 of 8 chunks"),
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );

@@ -254,7 +254,7 @@ fn attempts() -> Vec<Attempt> {
         // Bounded work: a speed floor and work estimates before every drive solve, refused
         // with exit 2 naming the key or flag and the bound.
         a(&[], "floquet CASE --rpm 1e-9", 2, "`--rpm`"),
-        a(&[], "floquet CASE --rpm 0.1", 2, "lowest speed"),
+        a(&[], "floquet CASE --rpm 0.0005", 2, "work bound"),
         a(&[], "floquet CASE --omega 1e-9", 2, "`--omega`"),
         a(
             &[],

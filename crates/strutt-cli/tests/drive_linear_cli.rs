@@ -116,7 +116,7 @@ fn frc_and_preload_mark_the_unstable_speeds() {
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.contains("orbit UNSTABLE: not claimed"), "{text}");
     assert!(
-        text.contains("WARNING: the linear periodic orbit is UNSTABLE"),
+        text.contains("WARNING: the all-closed orbit is UNSTABLE"),
         "{text}"
     );
 }

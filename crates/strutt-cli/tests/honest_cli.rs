@@ -433,13 +433,17 @@ fn preload_columns_have_units_and_are_explained() {
     ok(&o, "preload");
     let t = String::from_utf8_lossy(&o.stdout);
     assert!(!t.contains("F / u"), "{t}");
-    for col in ["A: F ≥ 0", "A: u ≥ 0", "B: F ≥ 0", "B: u ≥ 0", "(N m)"] {
+    for col in [
+        "A: F ≥ 0",
+        "A: u ≥ 0",
+        "B: F ≥ 0",
+        "B: u ≥ 0",
+        "(N m)",
+        "required",
+    ] {
         assert!(t.contains(col), "{col}: {t}");
     }
-    assert!(
-        t.contains("columns: the pre-load torque T_pre (N m at each pinion)"),
-        "{t}"
-    );
+    assert!(t.contains("columns: the pre-load magnitude P (N m)"), "{t}");
     // The values of the table are the JSON's (4 significant figures): at 160 rpm mesh B's
     // force condition needs `required`.
     let v: serde_json::Value =
@@ -457,9 +461,9 @@ fn preload_columns_have_units_and_are_explained() {
     let h = run(&["preload", "--help"]);
     let h = String::from_utf8_lossy(&h.stdout);
     for s in [
-        "`A: F ≥ 0` = max_t[−F_A⁰/s_A]",
-        "force = [A, B] and deflection = [A, B]",
-        "force_time",
+        "`M: F ≥ 0` = max_t[−F_M⁰/s_M]",
+        "constraints[] per mesh and",
+        "EMPTY BAND",
     ] {
         assert!(h.contains(s), "{s}: {h}");
     }

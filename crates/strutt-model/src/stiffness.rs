@@ -52,6 +52,16 @@ pub struct Pieces {
 }
 
 impl MeshStiffness {
+    /// The shape's `kind` as the case file writes it.
+    pub fn kind_name(&self) -> &'static str {
+        match self {
+            MeshStiffness::Cosine { .. } => "cosine",
+            MeshStiffness::Fourier { .. } => "fourier",
+            MeshStiffness::Rectangular { .. } => "rectangular",
+            MeshStiffness::Tabulated(_) => "tabulated",
+        }
+    }
+
     /// Constant unit stiffness (κ = 0).
     pub fn constant() -> Self {
         MeshStiffness::Cosine {

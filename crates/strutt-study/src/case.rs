@@ -125,6 +125,15 @@ impl TrainCase {
             }
             None => None,
         };
+        // The case's own speed, checked where it was written.
+        if let Some(r) = train.speed_rpm {
+            let key = match form {
+                CaseForm::Train => "train.speed_rpm",
+                CaseForm::Drive => "drive.pinion_speed_rpm",
+                CaseForm::SingleMesh => "gear.pinion_speed_rpm",
+            };
+            crate::speed::check_rpm(&train, key, r)?;
+        }
         let statics = statics(&train, train.preload_magnitude()).map_err(statics_failed)?;
         Ok(TrainCase {
             name,

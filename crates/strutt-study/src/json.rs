@@ -32,6 +32,9 @@ pub struct Provenance<'a> {
     pub form: CaseForm,
     /// The validated train.
     pub train: &'a GearTrain,
+    /// Statics at the case's pre-load: mesh forces, deflections, contact state of every mesh
+    /// (`contact`, `open`, `back_flank`) and release factors.
+    pub statics: &'a strutt_model::train::statics::TrainStatics,
     /// Reference natural frequency ω_ref (rad/s) of the first mesh alone: τ = ω_ref t.
     pub omega_ref: f64,
 }
@@ -46,6 +49,7 @@ impl<'a> Provenance<'a> {
             case_file: case_file.to_string(),
             form: case.form,
             train: &case.train,
+            statics: &case.statics,
             omega_ref: case.train.scales().omega_ref,
         }
     }

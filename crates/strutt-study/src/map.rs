@@ -16,8 +16,8 @@ use strutt_model::MeshStiffness;
 use strutt_model::error::ModelError;
 use strutt_model::train::GearTrain;
 use strutt_train::floquet::{
-    DriveInstability, FloquetOptions, FloquetPoint, FloquetSystem, FloquetWorkspace, Verdict,
-    check_work, point,
+    DriveInstability, FloquetOptions, FloquetPoint, FloquetSystem, FloquetWorkspace, TrainTongue,
+    Verdict, analyze_system, check_work, point,
 };
 
 /// Most grid points of one map (memory and work bound).
@@ -34,16 +34,21 @@ pub enum MapParameter {
         /// Mesh name.
         mesh: String,
     },
-    /// The peak-to-peak stiffness variation (% of the mean) of one mesh, its shape scaled
-    /// about the mean.
+    /// The peak-to-peak stiffness variation (% of the mean) of the named meshes, each shape
+    /// scaled about its mean.
     Variation {
-        /// Mesh name.
-        mesh: String,
+        /// Mesh names.
+        meshes: Vec<String>,
     },
-    /// The stiffness (N m/rad) of one spring (its damping coefficient kept).
+    /// κ of the named cosine meshes (k = k̄ (1 + κ cos θ)).
+    Kappa {
+        /// Mesh names.
+        meshes: Vec<String>,
+    },
+    /// The stiffness (N m/rad) of the named springs (their damping coefficients kept).
     SpringStiffness {
-        /// Spring name.
-        spring: String,
+        /// Spring names.
+        springs: Vec<String>,
     },
 }
 
@@ -52,18 +57,32 @@ impl MapParameter {
     pub fn label(&self) -> String {
         match self {
             MapParameter::MeshPhase { mesh } => format!("phase γ of mesh {mesh} (mesh cycles)"),
-            MapParameter::Variation { mesh } => {
-                format!("stiffness variation of mesh {mesh} (% peak-to-peak)")
+            MapParameter::Variation { meshes } => format!(
+                "stiffness variation of mesh {} (% peak-to-peak)",
+                meshes.join(", ")
+            ),
+            MapParameter::Kappa { meshes } => {
+                format!("stiffness variation κ of mesh {}", meshes.join(", "))
             }
-            MapParameter::SpringStiffness { spring } => {
-                format!("stiffness of spring {spring} (N m/rad)")
+            MapParameter::SpringStiffness { springs } => {
+                format!("stiffness of spring {} (N m/rad)", springs.join(", "))
             }
+        }
+    }
+
+    /// The flag that gives the axis.
+    pub fn flag(&self) -> &'static str {
+        match self {
+            MapParameter::MeshPhase { .. } => "--mesh-phase",
+            MapParameter::Variation { .. } => "--variation",
+            MapParameter::Kappa { .. } => "--kappa",
+            MapParameter::SpringStiffness { .. } => "--spring-stiffness",
         }
     }
 }
 
 /// A boundary ρ = 1 between two grid speeds of one row, refined by bisection.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Boundary {
     /// Parameter value of the row.
     pub value: f64,
@@ -76,6 +95,19 @@ pub struct Boundary {
     /// Instability type on the unstable side.
     #[serde(with = "strutt_floquet::drive::drive_instability_field")]
     pub instability: Option<DriveInstability>,
+    /// The tongue entered: the Floquet analysis at the unstable end of the final bracket
+    /// (the modes, order and mesh of its dominant Floquet solution).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tongue: Option<TrainTongue>,
+}
+
+/// A mesh phase whose row is stable at every grid speed inside the operating range.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ClearPhase {
+    /// γ (mesh cycles).
+    pub value: f64,
+    /// The row's largest ρ inside the range.
+    pub worst_spectral_radius: f64,
 }
 
 /// The map.
@@ -103,6 +135,13 @@ pub struct TrainMap {
     pub stable_fraction: f64,
     /// Largest Liouville residual.
     pub liouville_residual_max: f64,
+    /// Mesh-phase maps over a case with an operating range that some grid speed lies in: the
+    /// phases whose row is stable at every grid speed inside `rpm_range` (empty when none is).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub clear_phases: Option<Vec<ClearPhase>>,
+    /// The operating range the clear phases refer to (rpm).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rpm_range: Option<[f64; 2]>,
 }
 
 fn peak_to_peak(shape: &MeshStiffness) -> f64 {
@@ -152,28 +191,45 @@ fn row_system(
     train: &GearTrain,
     base: &FloquetSystem,
     p: &MapParameter,
-    index: usize,
+    indices: &[usize],
     value: f64,
 ) -> Result<FloquetSystem, StudyError> {
     let mut sys = base.clone();
     match p {
-        MapParameter::MeshPhase { .. } => sys.set_mesh_phase(index, value),
+        MapParameter::MeshPhase { .. } => sys.set_mesh_phase(indices[0], value),
         MapParameter::Variation { .. } => {
-            let shape = &train.meshes[index].shape;
-            let pp = peak_to_peak(shape);
-            let new = if pp > 0.0 {
-                scaled(shape, value / 100.0 / pp)
-            } else {
-                MeshStiffness::Cosine {
-                    kappa: value / 200.0,
-                    phase: 0.0,
+            for &index in indices {
+                let shape = &train.meshes[index].shape;
+                let pp = peak_to_peak(shape);
+                let new = if pp > 0.0 {
+                    scaled(shape, value / 100.0 / pp)
+                } else {
+                    MeshStiffness::Cosine {
+                        kappa: value / 200.0,
+                        phase: 0.0,
+                    }
+                };
+                sys.set_mesh_shape(index, &new);
+            }
+        }
+        MapParameter::Kappa { .. } => {
+            for &index in indices {
+                if let MeshStiffness::Cosine { phase, .. } = train.meshes[index].shape {
+                    sys.set_mesh_shape(
+                        index,
+                        &MeshStiffness::Cosine {
+                            kappa: value,
+                            phase,
+                        },
+                    );
                 }
-            };
-            sys.set_mesh_shape(index, &new);
+            }
         }
         MapParameter::SpringStiffness { .. } => {
             let mut t = train.clone();
-            t.springs[index].stiffness = value;
+            for &index in indices {
+                t.springs[index].stiffness = value;
+            }
             sys = FloquetSystem::with_engaged(&t, &base.engaged)
                 .map_err(|e| floquet_error(e, "--spring"))?;
         }
@@ -191,68 +247,114 @@ fn instability_name(i: Option<DriveInstability>) -> String {
     .into()
 }
 
-/// Validate the parameter against the train: its index and the allowed values.
-fn resolve(train: &GearTrain, p: &MapParameter, values: &[f64]) -> Result<usize, StudyError> {
-    let (index, field) = match p {
-        MapParameter::MeshPhase { mesh } | MapParameter::Variation { mesh } => (
-            train.mesh_index(mesh),
-            if matches!(p, MapParameter::MeshPhase { .. }) {
-                "--mesh-phase"
-            } else {
-                "--variation"
-            },
-        ),
-        MapParameter::SpringStiffness { spring } => (
-            train.springs.iter().position(|s| &s.name == spring),
-            "--spring-stiffness",
-        ),
-    };
-    let names: Vec<&str> = match p {
-        MapParameter::SpringStiffness { .. } => {
-            train.springs.iter().map(|s| s.name.as_str()).collect()
+fn variation_max(shape: &MeshStiffness) -> f64 {
+    match shape {
+        MeshStiffness::Rectangular { contact_ratio, .. } => {
+            100.0 / (contact_ratio - 1.0).max(2.0 - contact_ratio)
         }
-        _ => train.meshes.iter().map(|m| m.name.as_str()).collect(),
-    };
-    let index = index.ok_or_else(|| ModelError::OutOfRange {
-        field: format!("{field} (the name before =)"),
-        value: format!("{p:?}"),
-        allowed: format!("one of {}", names.join(", ")),
-    })?;
-    for &v in values {
-        let ok = match p {
-            MapParameter::MeshPhase { .. } => v.is_finite() && (0.0..1.0).contains(&v),
-            MapParameter::Variation { mesh } => {
-                let m = &train.meshes[train.mesh_index(mesh).expect("resolved")];
-                let max = match &m.shape {
-                    MeshStiffness::Rectangular { contact_ratio, .. } => {
-                        100.0 / (contact_ratio - 1.0).max(2.0 - contact_ratio)
-                    }
-                    _ => 200.0,
-                };
-                v.is_finite() && v >= 0.0 && v < max
-            }
-            MapParameter::SpringStiffness { .. } => v.is_finite() && (1e-3..=1e15).contains(&v),
-        };
-        if !ok {
-            return Err(ModelError::range(
-                field,
-                v,
-                match p {
-                    MapParameter::MeshPhase { .. } => "in [0, 1) (mesh cycles)".to_string(),
-                    MapParameter::Variation { .. } => {
-                        "≥ 0 and below the variation at which a stiffness level reaches 0 (%)"
-                            .to_string()
-                    }
-                    MapParameter::SpringStiffness { .. } => "in [1e-3, 1e15] N m/rad".to_string(),
-                },
-            )
-            .into());
-        }
+        _ => 200.0,
     }
-    Ok(index)
 }
 
-/// The map over `rpm` × `values` of `parameter`.
+/// Validate the parameter against the train: the indices of its meshes or springs and the
+/// allowed values.
+fn resolve(train: &GearTrain, p: &MapParameter, values: &[f64]) -> Result<Vec<usize>, StudyError> {
+    let field = p.flag();
+    let (names, known): (Vec<&String>, Vec<&str>) = match p {
+        MapParameter::MeshPhase { mesh } => (
+            vec![mesh],
+            train.meshes.iter().map(|m| m.name.as_str()).collect(),
+        ),
+        MapParameter::Variation { meshes } | MapParameter::Kappa { meshes } => (
+            meshes.iter().collect(),
+            train.meshes.iter().map(|m| m.name.as_str()).collect(),
+        ),
+        MapParameter::SpringStiffness { springs } => (
+            springs.iter().collect(),
+            train.springs.iter().map(|s| s.name.as_str()).collect(),
+        ),
+    };
+    let what = if matches!(p, MapParameter::SpringStiffness { .. }) {
+        "--spring"
+    } else {
+        "--mesh"
+    };
+    if names.is_empty() {
+        return Err(ModelError::Missing {
+            field: what.into(),
+            hint: format!("name at least one of {}", known.join(", ")),
+        }
+        .into());
+    }
+    let mut indices = Vec::with_capacity(names.len());
+    for n in names {
+        let i =
+            known
+                .iter()
+                .position(|k| *k == n.as_str())
+                .ok_or_else(|| ModelError::OutOfRange {
+                    field: what.into(),
+                    value: format!("{n:?}"),
+                    allowed: format!("one of {}", known.join(", ")),
+                })?;
+        if indices.contains(&i) {
+            return Err(ModelError::range(what, i as f64, "each name once").into());
+        }
+        indices.push(i);
+    }
+    if let MapParameter::Kappa { .. } = p {
+        for &i in &indices {
+            let m = &train.meshes[i];
+            if !matches!(m.shape, MeshStiffness::Cosine { .. }) {
+                return Err(ModelError::OutOfRange {
+                    field: "--kappa".into(),
+                    value: m.name.clone(),
+                    allowed: format!(
+                        "cosine meshes only: mesh {} is {}; map any shape with `--variation` (% peak-to-peak)",
+                        m.name,
+                        m.shape.kind_name()
+                    ),
+                }
+                .into());
+            }
+        }
+    }
+    for &v in values {
+        let (ok, allowed) = match p {
+            MapParameter::MeshPhase { .. } => (
+                v.is_finite() && (0.0..1.0).contains(&v),
+                "in [0, 1) (mesh cycles)".to_string(),
+            ),
+            MapParameter::Variation { .. } => {
+                let max = indices
+                    .iter()
+                    .map(|&i| variation_max(&train.meshes[i].shape))
+                    .fold(f64::INFINITY, f64::min);
+                (
+                    v.is_finite() && v >= 0.0 && v < max,
+                    format!(
+                        "≥ 0 and below {} % (where a stiffness level reaches 0)",
+                        strutt_model::view::sig4(max)
+                    ),
+                )
+            }
+            MapParameter::Kappa { .. } => (
+                v.is_finite() && (0.0..=crate::overrides::KAPPA_MAX).contains(&v),
+                "in [0, 1]".to_string(),
+            ),
+            MapParameter::SpringStiffness { .. } => (
+                v.is_finite() && (1e-3..=1e15).contains(&v),
+                "in [1e-3, 1e15] N m/rad".to_string(),
+            ),
+        };
+        if !ok {
+            return Err(ModelError::range(field, v, allowed).into());
+        }
+    }
+    Ok(indices)
+}
+
+/// The map over `rpm` × `values` of `parameter`, boundaries refined and labelled.
 pub fn map_study(
     case: &TrainCase,
     rpm: &[f64],
@@ -260,35 +362,177 @@ pub fn map_study(
     values: &[f64],
     opts: &FloquetOptions,
 ) -> Result<TrainMap, StudyError> {
-    let train = &case.train;
-    if rpm.is_empty() || values.is_empty() {
-        return Err(ModelError::range("--rpm", 0.0, "at least one speed and one value").into());
+    map_study_with(case, rpm, parameter, values, opts, true)
+}
+
+/// The map; `refine`: refine and label the boundaries ρ = 1 along the speed axis (else the
+/// grid only, `boundaries` empty).
+pub fn map_study_with(
+    case: &TrainCase,
+    rpm: &[f64],
+    parameter: MapParameter,
+    values: &[f64],
+    opts: &FloquetOptions,
+    refine: bool,
+) -> Result<TrainMap, StudyError> {
+    let job = MapJob::new(case, "", rpm, parameter, values, opts, refine)?;
+    let rows = map_rows(&job, 0..job.values.len())?;
+    Ok(assemble(&job, rows))
+}
+
+/// The serialized study of a map: everything its numbers depend on (the validated train,
+/// the axes, the options), so that a shard's identity is the study, not the command line
+/// that made it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MapJob {
+    /// Case name.
+    pub case: String,
+    /// Case file as the caller named it (recorded in map.json).
+    pub case_file: String,
+    /// Case description.
+    pub description: String,
+    /// Case form.
+    pub form: crate::case::CaseForm,
+    /// The operating range (rpm) of the case.
+    pub rpm_range: Option<[f64; 2]>,
+    /// The train (with every override applied).
+    pub train: GearTrain,
+    /// Row parameter.
+    pub parameter: MapParameter,
+    /// Input speeds (rpm).
+    pub rpm: Vec<f64>,
+    /// Row values.
+    pub values: Vec<f64>,
+    /// Floquet options.
+    pub options: FloquetOptions,
+    /// Boundaries refined and labelled.
+    pub refine: bool,
+}
+
+/// One computed row of a map.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MapRow {
+    /// Row index (into `values`).
+    pub index: usize,
+    /// Points, one per speed.
+    pub points: Vec<FloquetPoint>,
+    /// ln ρ / T per unit τ = ω_ref t, one per speed.
+    pub exponent: Vec<f64>,
+    /// Refined boundaries of the row.
+    pub boundaries: Vec<Boundary>,
+}
+
+impl MapJob {
+    /// The checked job of `case` over `rpm` × `values` of `parameter`.
+    pub fn new(
+        case: &TrainCase,
+        case_file: &str,
+        rpm: &[f64],
+        parameter: MapParameter,
+        values: &[f64],
+        opts: &FloquetOptions,
+        refine: bool,
+    ) -> Result<MapJob, StudyError> {
+        let job = MapJob {
+            case: case.name.clone(),
+            case_file: case_file.to_string(),
+            description: case.description.clone(),
+            form: case.form,
+            rpm_range: case.rpm_range,
+            train: case.train.clone(),
+            parameter,
+            rpm: rpm.to_vec(),
+            values: values.to_vec(),
+            options: opts.clone(),
+            refine,
+        };
+        job.check()?;
+        Ok(job)
     }
-    if rpm.len().saturating_mul(values.len()) > MAX_POINTS {
-        return Err(ModelError::range(
-            "--rpm",
-            (rpm.len() * values.len()) as f64,
-            format!("at most {MAX_POINTS} grid points"),
-        )
-        .into());
-    }
-    for w in rpm.windows(2) {
-        if w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater) {
-            return Err(ModelError::range("--rpm", w[1], "strictly increasing speeds").into());
+
+    /// Validate the axes and the work before any solve.
+    pub fn check(&self) -> Result<Vec<usize>, StudyError> {
+        let (rpm, values, train) = (&self.rpm, &self.values, &self.train);
+        if rpm.is_empty() || values.is_empty() {
+            return Err(ModelError::range("--rpm", 0.0, "at least one speed and one value").into());
         }
+        if rpm.len().saturating_mul(values.len()) > MAX_POINTS {
+            return Err(ModelError::range(
+                "--rpm",
+                (rpm.len() * values.len()) as f64,
+                format!("at most {MAX_POINTS} grid points"),
+            )
+            .into());
+        }
+        for w in rpm.windows(2) {
+            if w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater) {
+                return Err(ModelError::range("--rpm", w[1], "strictly increasing speeds").into());
+            }
+        }
+        for &r in rpm {
+            check_rpm(train, "--rpm", r)?;
+        }
+        let indices = resolve(train, &self.parameter, values)?;
+        let base = FloquetSystem::new(train).map_err(|e| floquet_error(e, "--rpm"))?;
+        // The work of the slowest speed bounds every row's (spring rows: checked per row).
+        check_work(&base, rpm[0], &self.options).map_err(|e| floquet_error(e, "--rpm"))?;
+        Ok(indices)
     }
-    for &r in rpm {
-        check_rpm(train, "--rpm", r)?;
+
+    /// The case of the study (for the provenance of its outputs): the train as recorded,
+    /// its statics recomputed.
+    pub fn case(&self) -> Result<TrainCase, StudyError> {
+        let statics =
+            strutt_model::train::statics::statics(&self.train, self.train.preload_magnitude())
+                .map_err(|e| {
+                    StudyError::Input(ModelError::OutOfRange {
+                        field: "train.torque".into(),
+                        value: format!("{e:?}"),
+                        allowed: "loads the train can hold at rest".into(),
+                    })
+                })?;
+        Ok(TrainCase {
+            name: self.case.clone(),
+            description: self.description.clone(),
+            form: self.form,
+            train: self.train.clone(),
+            statics,
+            rpm_range: self.rpm_range,
+            file: Default::default(),
+        })
     }
-    let index = resolve(train, &parameter, values)?;
+
+    /// The identity of the study: FNV-1a 64 of its JSON (hex).
+    pub fn fingerprint(&self) -> String {
+        let bytes = serde_json::to_vec(self).expect("a map job serializes");
+        format!("{:016x}", fnv1a64(&bytes))
+    }
+}
+
+/// FNV-1a 64 of `bytes`.
+pub fn fnv1a64(bytes: &[u8]) -> u64 {
+    const OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
+    const PRIME: u64 = 0x0000_0100_0000_01b3;
+    bytes
+        .iter()
+        .fold(OFFSET, |h, &b| (h ^ u64::from(b)).wrapping_mul(PRIME))
+}
+
+/// The rows `range` of `job`, parallel over rows (one Floquet workspace per worker; each row
+/// sequential, so the same bits for any number of threads).
+pub fn map_rows(job: &MapJob, range: std::ops::Range<usize>) -> Result<Vec<MapRow>, StudyError> {
+    let indices = job.check()?;
+    let (train, rpm, opts, parameter) = (&job.train, &job.rpm, &job.options, &job.parameter);
+    if range.end > job.values.len() || range.start > range.end {
+        return Err(ModelError::range("rows", range.end as f64, "within the map's rows").into());
+    }
     let base = FloquetSystem::new(train).map_err(|e| floquet_error(e, "--rpm"))?;
-    // The work of the slowest speed bounds every row's (spring stiffness rows: checked per row).
-    check_work(&base, rpm[0], opts).map_err(|e| floquet_error(e, "--rpm"))?;
-    type Row = (Vec<FloquetPoint>, Vec<Boundary>);
-    let rows: Vec<Result<Row, StudyError>> = values
-        .par_iter()
-        .map_init(FloquetWorkspace::default, |ws, &v| {
-            let sys = row_system(train, &base, &parameter, index, v)?;
+    let refine = job.refine;
+    range
+        .into_par_iter()
+        .map_init(FloquetWorkspace::default, |ws, iy| {
+            let v = job.values[iy];
+            let sys = row_system(train, &base, parameter, &indices, v)?;
             if matches!(parameter, MapParameter::SpringStiffness { .. }) {
                 check_work(&sys, rpm[0], opts).map_err(|e| floquet_error(e, "--rpm"))?;
             }
@@ -297,7 +541,11 @@ pub fn map_study(
                 .map(|&r| point(&sys, r, opts, ws).map_err(|e| floquet_error(e, "--rpm")))
                 .collect::<Result<_, _>>()?;
             let mut bounds = Vec::new();
-            for k in 0..pts.len().saturating_sub(1) {
+            for k in 0..if refine {
+                pts.len().saturating_sub(1)
+            } else {
+                0
+            } {
                 let (a, b) = (&pts[k], &pts[k + 1]);
                 let ua = a.verdict == Verdict::Unstable;
                 let ub = b.verdict == Verdict::Unstable;
@@ -316,21 +564,44 @@ pub fn map_study(
                         hi = mid;
                     }
                 }
+                // The tongue entered: the full analysis at the grid speed on the unstable
+                // side (no boundary lies between it and this one; at the bracket's own end
+                // ρ is within δρ of 1, where the verdict is marginal and no tongue is named).
+                let unstable_grid = if ua { rpm[k] } else { rpm[k + 1] };
+                let tongue = analyze_system(&sys, unstable_grid, opts)
+                    .map_err(|e| floquet_error(e, "--rpm"))?
+                    .tongue;
                 bounds.push(Boundary {
                     value: v,
                     rpm: 0.5 * (lo + hi),
                     rpm_error: hi - lo,
                     entering: !ua,
                     instability: if ua { a.instability } else { b.instability },
+                    tongue,
                 });
             }
-            Ok((pts, bounds))
+            let exponent = pts
+                .iter()
+                .zip(rpm)
+                .map(|(p, &r)| p.ln_rho / base.period(r))
+                .collect();
+            Ok(MapRow {
+                index: iy,
+                points: pts,
+                exponent,
+                boundaries: bounds,
+            })
         })
-        .collect();
+        .collect()
+}
+
+/// The map from all its rows (in row order, each once).
+pub fn assemble(job: &MapJob, rows: Vec<MapRow>) -> TrainMap {
+    let (rpm, values) = (&job.rpm, &job.values);
     let mut out = TrainMap {
-        parameter,
-        rpm: rpm.to_vec(),
-        values: values.to_vec(),
+        parameter: job.parameter.clone(),
+        rpm: rpm.clone(),
+        values: values.clone(),
         spectral_radius: vec![],
         spectral_radius_error: vec![],
         exponent: vec![],
@@ -339,10 +610,13 @@ pub fn map_study(
         boundaries: vec![],
         stable_fraction: 0.0,
         liouville_residual_max: 0.0,
+        clear_phases: None,
+        rpm_range: None,
     };
     let mut stable = 0usize;
     for row in rows {
-        let (pts, b) = row?;
+        let (pts, b) = (row.points, row.boundaries);
+        out.exponent.push(row.exponent);
         stable += pts.iter().filter(|p| p.verdict == Verdict::Stable).count();
         out.liouville_residual_max = pts.iter().fold(out.liouville_residual_max, |m, p| {
             m.max(p.liouville_residual)
@@ -351,12 +625,6 @@ pub fn map_study(
             .push(pts.iter().map(|p| p.spectral_radius).collect());
         out.spectral_radius_error
             .push(pts.iter().map(|p| p.spectral_radius_error).collect());
-        out.exponent.push(
-            pts.iter()
-                .zip(rpm)
-                .map(|(p, &r)| p.ln_rho / base.period(r))
-                .collect(),
-        );
         out.verdict.push(pts.iter().map(|p| p.verdict).collect());
         out.instability.push(
             pts.iter()
@@ -366,5 +634,36 @@ pub fn map_study(
         out.boundaries.extend(b);
     }
     out.stable_fraction = stable as f64 / (rpm.len() * values.len()) as f64;
-    Ok(out)
+    if let (MapParameter::MeshPhase { .. }, Some(range)) = (&out.parameter, job.rpm_range) {
+        out.rpm_range = Some(range);
+        // A map with no grid speed inside the range says nothing about it.
+        if out.rpm.iter().any(|r| *r >= range[0] && *r <= range[1]) {
+            out.clear_phases = Some(clear_phases(&out, range));
+        }
+    }
+    out
+}
+
+/// The rows of a mesh-phase map stable at every grid speed inside `range` (rpm), with each
+/// row's largest ρ there; empty when no grid speed lies inside.
+pub fn clear_phases(map: &TrainMap, range: [f64; 2]) -> Vec<ClearPhase> {
+    map.values
+        .iter()
+        .zip(&map.spectral_radius)
+        .zip(&map.verdict)
+        .filter_map(|((&g, rho), verdict)| {
+            let inside: Vec<(f64, Verdict)> = map
+                .rpm
+                .iter()
+                .zip(rho.iter().zip(verdict))
+                .filter(|(r, _)| **r >= range[0] && **r <= range[1])
+                .map(|(_, (r, v))| (*r, *v))
+                .collect();
+            let clear = !inside.is_empty() && inside.iter().all(|(_, v)| *v == Verdict::Stable);
+            clear.then(|| ClearPhase {
+                value: g,
+                worst_spectral_radius: inside.iter().map(|p| p.0).fold(0.0, f64::max),
+            })
+        })
+        .collect()
 }

@@ -7,9 +7,13 @@
 
 use crate::StudyError;
 use crate::case::TrainCase;
+use crate::floquet::floquet_error;
 use crate::speed::check_rpm;
 use serde::{Deserialize, Serialize};
 use strutt_model::error::ModelError;
+use strutt_train::floquet::{
+    FloquetOptions, FloquetSystem, FloquetWorkspace, Verdict, check_work, point,
+};
 use strutt_train::forced::ForcedError;
 use strutt_train::preload::{
     PhaseAxis, PreloadMap, PreloadOptions, PreloadSweep, preload_map, preload_sweep,
@@ -29,9 +33,61 @@ pub enum PreloadResult {
         sweep: PreloadSweep,
         /// The case's pre-load keeps every mesh closed at every speed of the sweep.
         case_preload_sufficient: bool,
+        /// Floquet stability of the all-closed linear orbit at each speed (at the case's
+        /// pre-load: stability does not depend on it while every mesh stays closed). Where it
+        /// is unstable (parametric resonance) the drive does not follow the orbit the
+        /// pre-load is sized on.
+        stability: Vec<OrbitStability>,
     },
     /// The (speed × mesh phase) map.
     Map(PreloadMap),
+}
+
+/// Stability of the linear orbit at one speed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct OrbitStability {
+    /// Input speed (rpm).
+    pub rpm: f64,
+    /// ρ.
+    pub spectral_radius: f64,
+    /// δρ.
+    pub spectral_radius_error: f64,
+    /// Verdict from ρ ± δρ.
+    pub verdict: Verdict,
+    /// How stability is lost (`"none"` when not unstable).
+    #[serde(with = "strutt_floquet::drive::drive_instability_field")]
+    pub instability: Option<strutt_train::floquet::DriveInstability>,
+}
+
+impl OrbitStability {
+    /// Unstable: the orbit is not followed.
+    pub fn unstable(&self) -> bool {
+        self.verdict == Verdict::Unstable
+    }
+}
+
+/// The stability of the all-closed orbit at every speed, parallel over speeds (each point
+/// independent: the same bits for any number of threads).
+fn stability(
+    train: &strutt_model::train::GearTrain,
+    rpms: &[f64],
+) -> Result<Vec<OrbitStability>, StudyError> {
+    use rayon::prelude::*;
+    let opts = FloquetOptions::default();
+    let sys = FloquetSystem::new(train).map_err(|e| floquet_error(e, "--rpm"))?;
+    check_work(&sys, rpms[0], &opts).map_err(|e| floquet_error(e, "--rpm"))?;
+    rpms.par_iter()
+        .map_init(FloquetWorkspace::default, |ws, &r| {
+            let p = point(&sys, r, &opts, ws).map_err(|e| floquet_error(e, "--rpm"))?;
+            Ok(OrbitStability {
+                rpm: r,
+                spectral_radius: p.spectral_radius,
+                spectral_radius_error: p.spectral_radius_error,
+                verdict: p.verdict,
+                instability: p.instability,
+            })
+        })
+        .collect()
 }
 
 fn forced_error(e: ForcedError) -> StudyError {
@@ -85,9 +141,11 @@ pub fn preload_study(
             let sweep = preload_sweep(train, rpms, &opts).map_err(forced_error)?;
             let p = train.preload_magnitude();
             let ok = sweep.bands.is_empty() && sweep.points.iter().all(|s| s.feasible(p));
+            let stability = stability(train, rpms)?;
             Ok(PreloadResult::Sweep {
                 sweep,
                 case_preload_sufficient: ok,
+                stability,
             })
         }
         Some((mesh, gammas)) => {

@@ -1,11 +1,10 @@
 //! `strutt floquet` on a `[train]` case: the multipliers of any gear train over its common
 //! period at one speed, through the application layer.
-use crate::cmd::train::{describe, reject_flags};
+use crate::cmd::train::{describe, load_case};
 use crate::common::{CaseArgs, CliError, to_json};
 use std::fmt::Write;
 use strutt_floquet::FloquetOptions;
 use strutt_model::view::sig4;
-use strutt_study::TrainCase;
 use strutt_study::floquet::floquet_study;
 use strutt_train::floquet::{DriveInstability, TongueKind, Verdict};
 
@@ -21,15 +20,9 @@ pub fn run(
     opts: FloquetOptions,
     mesh_phase: Option<f64>,
 ) -> Result<u8, CliError> {
-    reject_flags(args)?;
-    if mesh_phase.is_some() {
-        return Err(CliError::Input(
-            "`--mesh-phase` applies to a [drive] case; in a [train] case give each mesh's `phase` or `placement_deg`".into(),
-        ));
-    }
+    let (case, rpm) = load_case(args, mesh_phase, None)?;
     let path = args.case.as_ref().expect("a train case has a path");
-    let case = TrainCase::load(path)?;
-    let r = floquet_study(&case, args.rpm, &opts)?;
+    let r = floquet_study(&case, rpm, &opts)?;
     let bound = LIOUVILLE_FACTOR * opts.tolerance;
     if r.liouville_residual.is_nan() || r.liouville_residual > bound {
         return Err(CliError::Numerical(format!(
@@ -46,6 +39,21 @@ pub fn run(
     }
     let mut s = String::new();
     let _ = writeln!(s, "case: {} — {}", case.name, describe(&case.train));
+    s.push_str(&crate::cmd::train::statics_text(&case.train, &case.statics));
+    let mesh_hz: Vec<String> = case
+        .train
+        .meshes
+        .iter()
+        .enumerate()
+        .map(|(m, mesh)| {
+            format!(
+                "{} {} Hz",
+                mesh.name,
+                sig4(case.train.mesh_omega(m, r.rpm) / (2.0 * std::f64::consts::PI))
+            )
+        })
+        .collect();
+    let _ = writeln!(s, "mesh frequencies: {}", mesh_hz.join(", "));
     let _ = writeln!(
         s,
         "Floquet multipliers over the common period at {} rpm of {} (T = {} ms, {} constant segments, {} steps):",

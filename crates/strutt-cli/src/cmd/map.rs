@@ -496,27 +496,38 @@ fn shard_error(e: ShardError) -> CliError {
 pub fn run(args: Args) -> Result<u8, CliError> {
     if crate::cmd::train::is_train_case(args.case.as_deref()) {
         for (flag, given) in [
-            ("--omega", args.omega.is_some()),
-            ("--kappa", args.kappa.is_some()),
             ("--zeta-axis", args.zeta_axis.is_some()),
             ("--zeta", args.zeta.is_some()),
-            ("--worm-stiffness", args.worm_stiffness.is_some()),
-            ("--shard", args.shard.is_some()),
+            ("--fbar", args.fbar.is_some()),
+            ("--eta", args.eta.is_some()),
+            ("--backlash", args.backlash.is_some()),
             ("--stack", args.stack.is_some()),
-            ("--no-trace", args.no_trace),
         ] {
             if given {
                 return Err(CliError::Input(format!(
-                    "`{flag}` is not available for [train] maps (axes: --rpm × one of --mesh-phase, --variation, --spring-stiffness)"
+                    "`{flag}` is not available for gear-train maps (axes: --rpm or --omega × one of --mesh-phase, --variation, --kappa, --spring-stiffness)"
                 )));
             }
         }
+        let (kappa_axis, kappa_value) = match args.kappa {
+            Some(KappaArg::Axis(a)) => (Some(a), None),
+            Some(KappaArg::Value(k)) => (None, Some(k)),
+            None => (None, None),
+        };
         return crate::cmd::map_train::run(crate::cmd::map_train::TrainMapArgs {
             case: args.case.clone().expect("a train case has a path"),
             rpm: args.rpm,
+            omega: args.omega,
             mesh_phase: args.mesh_phase,
             variation: args.variation,
-            spring_stiffness: args.spring_stiffness,
+            kappa: kappa_axis,
+            kappa_value,
+            spring_stiffness: args.spring_stiffness.or(args.worm_stiffness),
+            spring_flag: if args.worm_stiffness.is_some() {
+                "--worm-stiffness"
+            } else {
+                "--spring-stiffness"
+            },
             mesh: args.mesh.clone(),
             spring: args.spring.clone(),
             tolerance: args.tolerance,
@@ -524,6 +535,9 @@ pub fn run(args: Args) -> Result<u8, CliError> {
             out: args.out.clone(),
             no_plots: args.no_plots,
             json: args.json,
+            no_trace: args.no_trace,
+            shard: args.shard,
+            no_resume: args.no_resume,
         });
     }
     if args.variation.is_some()

@@ -36,6 +36,10 @@ pub struct Args {
     /// Print a JSON summary instead of a table.
     #[arg(long)]
     json: bool,
+    /// Gear-train maps: write map.json only (single-mesh maps take this from the shards'
+    /// own command).
+    #[arg(long)]
+    no_plots: bool,
 }
 
 /// `strutt map`'s arguments, parsed from the argument list stored in a shard.
@@ -56,6 +60,9 @@ pub fn run(args: Args) -> Result<u8, CliError> {
         return Err(CliError::Input(
             "invalid `--threads` = 0: must be ≥ 1".into(),
         ));
+    }
+    if let Some(paths) = train_block_paths(&args.inputs)? {
+        return merge_train(&args, &paths);
     }
     if let Some(paths) = drive_shard_paths(&args.inputs)? {
         return merge_drive(&args, &paths);
@@ -81,6 +88,71 @@ pub fn run(args: Args) -> Result<u8, CliError> {
     let blocks = shard::blocks_for(&prepared.spec, &cost, shards).map_err(shard_error)?;
     let raster = shard::assemble(&prepared.spec, blocks);
     map::finish(&cmd.args, &prepared, raster)
+}
+
+/// The `*.shard` files of `inputs` (directories scanned, not recursively; files as given),
+/// in path order.
+fn shard_paths(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, CliError> {
+    let mut paths = Vec::new();
+    for input in inputs {
+        if input.is_dir() {
+            let rd = std::fs::read_dir(input)
+                .map_err(|e| CliError::Io(format!("{}: cannot list: {e}", input.display())))?;
+            for e in rd.flatten() {
+                let p = e.path();
+                if p.extension().is_some_and(|x| x == shard::SHARD_EXT) {
+                    paths.push(p);
+                }
+            }
+        } else {
+            paths.push(input.clone());
+        }
+    }
+    paths.sort();
+    Ok(paths)
+}
+
+/// The shard files of `inputs` when they are gear-train map blocks (the first bytes say so);
+/// `None` when none is; an error when only some are.
+fn train_block_paths(inputs: &[PathBuf]) -> Result<Option<Vec<PathBuf>>, CliError> {
+    let paths = shard_paths(inputs)?;
+    let head_len = 64;
+    let mut train = 0;
+    for p in &paths {
+        let mut head = vec![0u8; head_len];
+        let n = std::fs::File::open(p)
+            .and_then(|mut f| std::io::Read::read(&mut f, &mut head))
+            .unwrap_or(0);
+        train += usize::from(strutt_study::batch::is_block(&head[..n]));
+    }
+    if train == 0 {
+        return Ok(None);
+    }
+    if train != paths.len() {
+        return Err(CliError::Input(
+            "the inputs mix gear-train map shards with other shards: merge the shards of one map"
+                .into(),
+        ));
+    }
+    Ok(Some(paths))
+}
+
+/// Merge gear-train map shards: each block checked (format, checksum, its study's
+/// fingerprint), every block of one study, every row once; then the map command's own
+/// output stage writes the bytes of a one-shot run.
+fn merge_train(args: &Args, paths: &[PathBuf]) -> Result<u8, CliError> {
+    let mut blocks = Vec::with_capacity(paths.len());
+    for p in paths {
+        blocks.push((p.clone(), strutt_study::batch::Block::read(p)?));
+    }
+    let (job, rows) = strutt_study::batch::merge(blocks)?;
+    let case = job.case()?;
+    let map = strutt_study::map::assemble(&job, rows);
+    let out_dir = args
+        .out
+        .clone()
+        .unwrap_or_else(|| crate::common::default_out_named(&case.name, "map"));
+    crate::cmd::map_train::finish(&case, &job, &map, &out_dir, args.no_plots, args.json)
 }
 
 /// The `*.shard` files of `inputs` (directories scanned, not recursively; files as given),

@@ -14,64 +14,63 @@ use strutt_sim::drive_forced::{
 };
 
 const GUIDE: &str = "\
-What it computes:
-  With both meshes in contact the drive is linear in the pre-load torque T_pre, so each mesh
-  force is F_c(t) = F_c⁰(t) + T_pre s_c(t) over a mesh period (F⁰: load and STE alone; s: the
-  response to 1 N m of pre-load), and likewise each mesh deflection u_c = u_c⁰ + T_pre v_c.
-  The pre-load that keeps mesh c closed all period is max_t[−F_c⁰/s_c] (force ≥ 0) and
-  max_t[−u_c⁰/v_c] (deflection ≥ 0, the contact condition of the nonlinear model); the
-  required pre-load is the largest over both meshes and criteria. One periodic solve per
-  speed gives all four, no search: harmonic balance (block-banded frequency-domain solve,
-  truncation < 1e-14) for cosine/fourier meshes, else the exact time-domain periodic solve
-  (y₀ = (I − Φ)⁻¹ y_p(T), classic RK4 at h·ω_max = 0.1); the maxima are refined between
-  samples. The two methods agree to 1e-8 (tested). At every speed the stability of the
-  both-closed linear orbit is computed (the drive's Floquet multipliers, ρ ± δρ): where it
-  is unstable (parametric resonance) the drive does not follow it, the required pre-load is
-  not claimed there (marked in the table, a gap in the curve, shaded on the chart,
-  orbit_stable in the CSV, `stability` and `unstable` in the JSON) and `strutt margin` fails
-  naming the speeds, the type and the tongue. Its low-speed limit without STE is the
-  static release 2 R_G F_pre = T_L (symmetric chains), printed for reference.
+What it computes (any gear train: a [train] or [drive] case):
+  With every mesh closed the train is linear, so each mesh force is
+  F_m(t) = F_m⁰(t) + P s_m(t) over the common period (F⁰: loads and STE alone; s: the response
+  to a unit pre-load P of the case's pre-load pattern — the worm pre-twists of a [drive], the
+  [train.preload] pattern of a [train]), and likewise each deflection u_m = u_m⁰ + P v_m. Two
+  exact periodic orbits per speed give all of it, no search: the exact piecewise flow
+  (matrix exponentials between stiffness switches) on rectangular meshes, converged harmonic
+  balance on smooth ones; the extrema of −F⁰/s are located on the flow.
 
-Feasible interval: the pre-loads that keep both meshes closed at a speed form an interval.
-  Where the response to the pre-load s_c(t) is positive all period it is [required, ∞).
-  Near a resonance s_c turns negative somewhere and the interval is bounded above by
-  min over {s_c < 0} of −F_c⁰/s_c (more pre-load opens the mesh there), or empty when a
-  zero of s_c meets F_c⁰ < 0. The table's last column gives the upper end (∞ when none,
-  'none (empty)' when no pre-load works); the chart draws it. Exit 3 only where no pre-load
-  works: an empty interval, or the case's pre-load above the upper end; the speeds are named.
+Feasible interval: the pre-loads that keep every mesh closed at a speed form an interval.
+  Where s_m > 0 all period it is [required, ∞), required = max over meshes and conditions of
+  max_t[−F_m⁰/s_m] (force ≥ 0) and max_t[−u_m⁰/v_m] (deflection ≥ 0, the contact condition).
+  Near a resonance s_m turns negative somewhere: more pre-load opens the mesh there and the
+  interval is bounded above by min over {s_m < 0} of −F_m⁰/s_m — or empty. Where it is empty
+  no number is given: the EMPTY BAND with its edges (bisected between grid speeds) and the
+  reason in words. The largest required over the range is refined between grid speeds by
+  golden section, outside the bands; next to a band it grows without bound, and then no
+  largest is claimed.
 
-Speeds: --rpm A:B:N (pinion rpm, N points, endpoints included), default [margin] rpm_range
-  with [margin] preload_points (200) points.
+Stability: at every speed the Floquet multipliers of the all-closed linear orbit (ρ ± δρ).
+  Where it is unstable (parametric resonance) the drive does not follow the orbit the
+  pre-load is sized on: the row is marked `orbit UNSTABLE: not claimed`, a WARNING names the
+  speed runs, and `strutt margin` fails there.
 
-Table (about 20 of the speeds): rpm; required (N m); then per mesh and contact condition the
-  pre-load it needs (N m at each pinion): `A: F ≥ 0` = max_t[−F_A⁰/s_A] (mesh-A force ≥ 0),
-  `A: u ≥ 0` = max_t[−u_A⁰/v_A] (mesh-A deflection ≥ 0), `B: F ≥ 0`, `B: u ≥ 0` likewise (a
-  negative value: that mesh stays closed even with no pre-load); binding (mesh and condition
-  of the largest); case/req = case pre-load / required; feasible ≤ = upper end (N m).
+Speeds: --rpm A:B:N (input rpm, N points, endpoints included), default [margin] rpm_range
+  with 200 points.
 
-JSON (preload.json) per speed, `points[i]`: rpm; force = [A, B] and deflection = [A, B], the
-  pre-loads (N m) of the F ≥ 0 and u ≥ 0 conditions; force_time = [A, B], the time in the mesh
-  period (s) where the force condition binds; required (N m), binding_mesh (0 = A, 1 = B),
-  binding (force or deflection); sufficient_exists; upper (N m) and upper_binding only
-  where the feasible interval is bounded above. `stability[i]`: spectral_radius ± its
-  error, verdict, instability of the both-closed linear orbit at that speed.
+Table (about 20 of the speeds): rpm; required (N m); per mesh M and contact condition the
+  pre-load it needs: `M: F ≥ 0` = max_t[−F_M⁰/s_M], `M: u ≥ 0` = max_t[−u_M⁰/v_M] (a negative
+  value: that mesh stays closed with no pre-load); feasible = `≥ lo` or `lo … hi` (N m).
 
-Writes into --out (default reports/out/<case>/preload):
-  preload.json     provenance, the required pre-load per speed (per mesh and criterion, the
-                   binding one), static limit, case pre-load, speeds where it falls short
-  preload.csv      rpm, required_Nm, force_A_Nm, force_B_Nm, deflection_A_Nm,
-                   deflection_B_Nm (the four conditions' pre-loads, as in the table), binding,
-                   case_over_required, upper_Nm (empty: none), feasible, orbit_stable,
-                   spectral_radius
-  preload.svg/png  required pre-load vs rpm, the case's pre-load as a line, the static limit
-                   dotted, the speeds where the case falls short shaded
---json prints preload.json. Exit 0; 2 on bad input (nothing written); 3 where no pre-load
-works (files written) or on a numerical failure.
-The verdict with a safety factor is `strutt margin` ([margin] preload_factor, default 1.2).
+Mesh placement: --mesh-phase A:B:N (periodic: B excluded) [--mesh NAME, default the second
+  mesh of a two-mesh train]: the sweep at every phase γ of that mesh, the phases whose
+  range has an empty band, and the best placement over the range — the γ (and the pinion
+  angle in degrees when the case places its pinions by `placement_deg`) that needs the least
+  pre-load, with what it needs.
+
+JSON (preload.json): provenance (train, statics), `kind` = sweep or map. A sweep:
+  `points[i]`: rpm; feasibility (interval with lo {value, mesh, mesh_name, criterion, t} and
+  an optional hi, or empty with its reason); required (N m); constraints[] per mesh and
+  criterion (force or deflection) with lo, hi and opens_for_every_preload_at (s); `bands[]`:
+  from_rpm, to_rpm, whether each edge was refined, reason; `largest`: required, rpm,
+  binding, at_band_edge; case_preload_sufficient; `stability[i]`: rpm, spectral_radius ±
+  spectral_radius_error, verdict, instability. A map: rpms, mesh, gammas (angles_deg), one
+  sweep per phase, best {gamma, angle_deg, largest, has_empty_band}.
+
+Writes into --out (default reports/out/<case>/preload): preload.json, and unless --no-charts
+  preload.svg/png (the required pre-load and the upper end against speed, the case's pre-load
+  as a line, the empty bands shaded). --json prints preload.json.
+Exit 0 when the case's pre-load keeps every mesh closed at every speed; 1 when it does not
+  (a failed check, the speeds named); 2 on bad input (nothing written); 3 on a numerical
+  failure. The verdict with a safety factor is `strutt margin`.
 
 Examples:
   strutt preload reports/cases/dual_pinion.toml
-  strutt preload reports/cases/dual_pinion.toml --rpm 5:400:500 --json";
+  strutt preload reports/cases/robot_joint.toml --rpm 20:1000:200
+  strutt preload reports/cases/robot_joint.toml --rpm 20:1000:100 --mesh-phase 0:1:50";
 
 /// Required pre-load of a [drive] case against speed.
 #[derive(Debug, clap::Args)]

@@ -101,6 +101,15 @@ pub fn run(
         strutt_plot::save(&c, &out_dir.join("preload"), w, h)
             .map_err(|e| CliError::Io(format!("cannot write the chart: {e}")))?;
     }
+    if let PreloadResult::Sweep {
+        sweep, stability, ..
+    } = &r
+    {
+        let csv = sweep_csv(train, sweep, stability);
+        write_atomic_with(&out_dir.join("preload.csv"), |f| {
+            f.write_all(csv.as_bytes())
+        })?;
+    }
     write_atomic_with(&out_dir.join("preload.json"), |f| {
         f.write_all(text.as_bytes())
     })?;
@@ -114,8 +123,10 @@ pub fn run(
         PreloadResult::Sweep {
             sweep,
             case_preload_sufficient,
+            stability,
         } => {
-            s.push_str(&sweep_text(sweep));
+            s.push_str(&sweep_text(train, sweep, Some(stability)));
+            s.push_str(&stability_text(stability));
             let _ = writeln!(
                 s,
                 "{}: the case's pre-load {} N m {}",
@@ -174,24 +185,105 @@ pub fn run(
     Ok(code)
 }
 
-fn sweep_text(w: &PreloadSweep) -> String {
+/// The speed runs where the all-closed orbit is unstable, with their instability types.
+fn stability_text(st: &[strutt_study::preload::OrbitStability]) -> String {
+    let mut s = String::new();
+    let mut runs: Vec<(f64, f64, f64)> = vec![];
+    let mut k = 0;
+    while k < st.len() {
+        if !st[k].unstable() {
+            k += 1;
+            continue;
+        }
+        let start = k;
+        let mut worst = 0.0_f64;
+        while k < st.len() && st[k].unstable() {
+            worst = worst.max(st[k].spectral_radius);
+            k += 1;
+        }
+        runs.push((st[start].rpm, st[k - 1].rpm, worst));
+    }
+    if runs.is_empty() {
+        let _ = writeln!(
+            s,
+            "the all-closed orbit is stable at every speed (Floquet ρ < 1 within its error)"
+        );
+    } else {
+        let _ = writeln!(
+            s,
+            "WARNING: the all-closed orbit is UNSTABLE (parametric resonance) at {} of {} speeds — there the drive does not follow the orbit the pre-load is sized on:",
+            st.iter().filter(|p| p.unstable()).count(),
+            st.len()
+        );
+        for (a, b, rho) in runs {
+            let _ = writeln!(s, "  {}–{} rpm (ρ up to {})", sig4(a), sig4(b), sig4(rho));
+        }
+    }
+    s
+}
+
+fn sweep_text(
+    train: &strutt_model::train::GearTrain,
+    w: &PreloadSweep,
+    stability: Option<&[strutt_study::preload::OrbitStability]>,
+) -> String {
+    use strutt_train::preload::Criterion;
     let mut s = String::new();
     let _ = writeln!(
         s,
         "required pre-load (every mesh closed over the period), {} speeds:",
         w.points.len()
     );
+    let _ = writeln!(
+        s,
+        "columns: the pre-load magnitude P (N m) each mesh and contact condition needs — `M: F ≥ 0` = max_t[−F_M⁰/s_M] keeps mesh M's force ≥ 0, `M: u ≥ 0` = max_t[−u_M⁰/v_M] its deflection (a negative value: that mesh stays closed with no pre-load); required = the largest; feasible = the interval of pre-loads that keep every mesh closed"
+    );
+    let mut head = format!("  {:>10}  {:>11}", "rpm", "required");
+    for m in &train.meshes {
+        for c in ["F", "u"] {
+            let _ = write!(head, "  {:>11}", format!("{}: {c} ≥ 0", m.name));
+        }
+    }
+    let _ = writeln!(s, "{head}  feasible (N m)");
     let step = (w.points.len() / TEXT_POINTS).max(1);
-    for p in w.points.iter().step_by(step) {
+    let last = w.points.len().saturating_sub(1);
+    for (k, p) in w.points.iter().enumerate() {
+        if k % step != 0 && k != last {
+            continue;
+        }
+        let unstable = stability.is_some_and(|st| st.get(k).is_some_and(|o| o.unstable()));
         let what = match (&p.feasibility, p.required) {
             (Feasibility::Empty { reason, .. }, _) => format!("none works: {reason}"),
             (Feasibility::Interval { hi, .. }, Some(req)) => match hi {
-                Some(h) => format!("{} … {} N m", sig4(req), sig4(h.value)),
-                None => format!("≥ {} N m", sig4(req)),
+                Some(h) => format!("{} … {}", sig4(req), sig4(h.value)),
+                None => format!("≥ {}", sig4(req)),
             },
             _ => "–".into(),
         };
-        let _ = writeln!(s, "  {:>10} rpm  {what}", sig4(p.rpm));
+        let mut row = format!(
+            "  {:>10}  {:>11}",
+            sig4(p.rpm),
+            p.required.map_or("–".to_string(), sig4)
+        );
+        for m in 0..train.meshes.len() {
+            for c in [Criterion::Force, Criterion::Deflection] {
+                let v = p
+                    .constraints
+                    .iter()
+                    .find(|x| x.mesh == m && x.criterion == c)
+                    .and_then(|x| x.lo);
+                let _ = write!(row, "  {:>11}", v.map_or("–".to_string(), sig4));
+            }
+        }
+        let _ = writeln!(
+            s,
+            "{row}  {what}{}",
+            if unstable {
+                "   orbit UNSTABLE: not claimed"
+            } else {
+                ""
+            }
+        );
     }
     for b in &w.bands {
         let _ = writeln!(
@@ -279,4 +371,48 @@ fn chart(name: &str, w: &PreloadSweep, case_preload: f64) -> Chart {
         legend: LegendPosition::Auto,
         ..Default::default()
     })
+}
+
+/// preload.csv: one row per speed — rpm, required_Nm, then `<mesh>_force_Nm` and
+/// `<mesh>_deflection_Nm` (the pre-load each condition needs; empty: that condition never
+/// binds), upper_Nm (empty: unbounded), feasible (0 in an empty band), orbit_stable,
+/// spectral_radius. Full precision.
+fn sweep_csv(
+    train: &strutt_model::train::GearTrain,
+    w: &PreloadSweep,
+    stability: &[strutt_study::preload::OrbitStability],
+) -> String {
+    use strutt_train::preload::Criterion;
+    let mut s = String::from("rpm,required_Nm");
+    for m in &train.meshes {
+        let _ = write!(s, ",{0}_force_Nm,{0}_deflection_Nm", m.name);
+    }
+    s.push_str(",upper_Nm,feasible,orbit_stable,spectral_radius\n");
+    let opt = |v: Option<f64>| v.map_or(String::new(), |x| format!("{x:e}"));
+    for (k, p) in w.points.iter().enumerate() {
+        let _ = write!(s, "{:e},{}", p.rpm, opt(p.required));
+        for m in 0..train.meshes.len() {
+            for c in [Criterion::Force, Criterion::Deflection] {
+                let v = p
+                    .constraints
+                    .iter()
+                    .find(|x| x.mesh == m && x.criterion == c)
+                    .and_then(|x| x.lo);
+                let _ = write!(s, ",{}", opt(v));
+            }
+        }
+        let (upper, feasible) = match &p.feasibility {
+            Feasibility::Interval { hi, .. } => (hi.as_ref().map(|h| h.value), 1),
+            _ => (None, 0),
+        };
+        let st = stability.get(k);
+        let _ = writeln!(
+            s,
+            ",{},{feasible},{},{}",
+            opt(upper),
+            st.map_or(String::new(), |o| u8::from(!o.unstable()).to_string()),
+            st.map_or(String::new(), |o| format!("{:e}", o.spectral_radius))
+        );
+    }
+    s
 }

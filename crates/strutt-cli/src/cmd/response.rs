@@ -97,7 +97,7 @@ pub fn run(args: Args) -> Result<u8, CliError> {
             args.samples
         )));
     }
-    if crate::cmd::train::is_train_case(args.case.case.as_deref()) {
+    if crate::cmd::train::has_train_table(args.case.case.as_deref()) {
         if args.harmonics.is_some() {
             return Err(CliError::Input(
                 "`--harmonics` applies to a single-mesh case; a [train] case chooses its method (exact flow or converged harmonic balance)".into(),

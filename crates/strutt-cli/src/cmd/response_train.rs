@@ -1,19 +1,17 @@
 //! `strutt response` on a `[train]` case: the periodic forced response through the
 //! application layer, in the designer's units.
-use crate::cmd::train::{describe, reject_flags};
+use crate::cmd::train::{describe, load_case};
 use crate::common::{CaseArgs, CliError, to_json};
 use std::fmt::Write;
 use strutt_model::view::sig4;
-use strutt_study::TrainCase;
 use strutt_study::response::response_study;
 use strutt_train::forced::Method;
 
 /// Run on a `[train]` case. Exit 1 when the linear orbit is not valid (a mesh opens).
 pub fn run(args: &CaseArgs, json: bool) -> Result<u8, CliError> {
-    reject_flags(args)?;
+    let (case, rpm) = load_case(args, None, None)?;
     let path = args.case.as_ref().expect("a train case has a path");
-    let case = TrainCase::load(path)?;
-    let r = response_study(&case, args.rpm)?;
+    let r = response_study(&case, rpm)?;
     let code = if r.valid { 0 } else { 1 };
     if json {
         let out = strutt_study::json::response(&case, &path.display().to_string(), &r);

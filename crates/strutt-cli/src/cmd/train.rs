@@ -211,39 +211,93 @@ pub fn resonances_text(forced: &[Resonance], parametric: &[Resonance], top: usiz
     s
 }
 
-/// Whether the case file at `path` has a `[train]` table (a file that does not parse is not
-/// one: the command's own loader then reports the parse error).
-pub fn is_train_case(path: Option<&std::path::Path>) -> bool {
-    let Some(path) = path else { return false };
-    let Ok(text) = strutt_model::case::read_capped(path) else {
-        return false;
-    };
+fn case_tables(path: Option<&std::path::Path>) -> Option<strutt_model::case::CaseFile> {
+    let path = path?;
+    let text = strutt_model::case::read_capped(path).ok()?;
     let is_json = path
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("json"));
-    let file = if is_json {
-        strutt_model::case::CaseFile::from_json(&text)
+    if is_json {
+        strutt_model::case::CaseFile::from_json(&text).ok()
     } else {
-        strutt_model::case::CaseFile::from_toml(&text)
-    };
-    file.is_ok_and(|f| f.train.is_some())
+        strutt_model::case::CaseFile::from_toml(&text).ok()
+    }
 }
 
-/// Refuse the flags of the single mesh and the dual-pinion drive on a `[train]` case.
+/// Whether the case file at `path` is a gear train for the linear analyses: a `[train]` or a
+/// `[drive]` table (a file that does not parse is not one: the command's own loader then
+/// reports the parse error).
+pub fn is_train_case(path: Option<&std::path::Path>) -> bool {
+    case_tables(path).is_some_and(|f| f.train.is_some() || f.drive.is_some())
+}
+
+/// Whether the case file at `path` has a `[train]` table (the commands whose `[drive]` form
+/// still runs on the drive's own nonlinear solvers ask this).
+pub fn has_train_table(path: Option<&std::path::Path>) -> bool {
+    case_tables(path).is_some_and(|f| f.train.is_some())
+}
+
+/// Refuse the single-mesh flags that have no meaning on a gear train.
 pub fn reject_flags(args: &crate::common::CaseArgs) -> Result<(), CliError> {
     for (flag, given) in [
         ("--zeta", args.zeta.is_some()),
-        ("--kappa", args.kappa.is_some()),
-        ("--omega", args.omega.is_some()),
         ("--fbar", args.fbar.is_some()),
         ("--eta", args.eta.is_some()),
         ("--backlash", args.backlash.is_some()),
     ] {
         if given {
             return Err(CliError::Input(format!(
-                "`{flag}` applies to a single-mesh case; this is a [train] case (give speeds with --rpm, edit the [[train.mesh]] tables for the rest)"
+                "`{flag}` applies to a single-mesh case; this is a gear train ([train] or [drive]): give speeds with --rpm, edit the case's meshes for the rest"
             )));
         }
     }
     Ok(())
+}
+
+/// The case of `args` as a gear train with the command-line overrides applied (`--kappa`,
+/// `--mesh-phase` [of `--mesh`]) and the speed from `--rpm` or `--omega` (Ω of the first
+/// mesh), `None` for the case's own speed.
+pub fn load_case(
+    args: &crate::common::CaseArgs,
+    mesh_phase: Option<f64>,
+    mesh: Option<&str>,
+) -> Result<(strutt_study::TrainCase, Option<f64>), CliError> {
+    reject_flags(args)?;
+    let path = args
+        .case
+        .as_ref()
+        .ok_or_else(|| CliError::Input("missing the case file".into()))?;
+    let case = strutt_study::TrainCase::load(path)?.with_overrides(&strutt_study::Overrides {
+        kappa: args.kappa,
+        mesh_phase,
+        mesh: mesh.map(str::to_string),
+    })?;
+    let rpm = match (args.rpm, args.omega) {
+        (Some(_), Some(_)) => {
+            return Err(CliError::Input(
+                "give the speed once: `--rpm` (input rpm) or `--omega` (Ω of the first mesh)"
+                    .into(),
+            ));
+        }
+        (Some(r), None) => Some(r),
+        (None, Some(w)) => {
+            let r = case.rpm_of_omega(w, "--omega")?;
+            if strutt_study::speed::check_rpm(&case.train, "--omega", r).is_err() {
+                let floor = strutt_study::speed::speed_floor(&case.train)
+                    .max(strutt_study::speed::RPM_RANGE.0);
+                let s = case.train.scales();
+                return Err(CliError::Input(format!(
+                    "invalid `--omega` = {w}: must be in [{}, {}] (Ω of the first mesh; input speeds {}–{} rpm: below them one common period holds more than {:e} periods of the fastest mode, beyond the exact solvers' work bound)",
+                    strutt_model::view::sig4(s.omega_from_rpm(floor)),
+                    strutt_model::view::sig4(s.omega_from_rpm(strutt_study::speed::RPM_RANGE.1)),
+                    strutt_model::view::sig4(floor),
+                    strutt_model::view::sig4(strutt_study::speed::RPM_RANGE.1),
+                    strutt_study::speed::MAX_RINGING_PER_PERIOD
+                )));
+            }
+            Some(r)
+        }
+        (None, None) => None,
+    };
+    Ok((case, rpm))
 }
