@@ -772,9 +772,10 @@ impl PeriodicOrbit {
                 s.part[c].at(s.tau0, &nus, &mut yp);
                 let mut h: Vec<f64> = (0..ns).map(|i| y[i] - yp[i]).collect();
                 let _ = a;
-                let mut kry = vec![0.0; (s.n_sub + 1) * ns];
+                // Every node written once: no zeroing of the (large, at low speed) buffer.
+                let mut kry = Vec::with_capacity((s.n_sub + 1) * ns);
                 for node in 0..=s.n_sub {
-                    kry[node * ns..(node + 1) * ns].copy_from_slice(&h);
+                    kry.extend_from_slice(&h);
                     if node < s.n_sub {
                         mat_vec(e, &h, &mut tmp);
                         h.copy_from_slice(&tmp);
@@ -1072,6 +1073,7 @@ impl PeriodicOrbit {
                     let mut lk = vec![0.0; DERIVS * ns];
                     lk[..ns].copy_from_slice(&l);
                     krylov_rows(&s.a, ns, &mut lk, 1);
+                    let lkt = transpose_rows(&lk, ns);
                     // The combined homogeneous states at the nodes (borrowed, with its weight,
                     // when one case carries the combination).
                     let used: Vec<usize> = (0..w.len()).filter(|&c| w[c] != 0.0).collect();
@@ -1098,6 +1100,7 @@ impl PeriodicOrbit {
                                 .map(|(c, nu)| (*nu, c))
                                 .collect(),
                             lk,
+                            lkt,
                             lk_all: std::cell::OnceCell::new(),
                             a: &s.a,
                             h,
@@ -1242,7 +1245,9 @@ enum SigKind<'a> {
         harm: Vec<(f64, C64)>,
         /// ℓ_j = (Aᵀ)^j ℓ, [j][ns], j < DERIVS.
         lk: Vec<f64>,
-        /// Every ℓ_j, j < POWERS (formed on first use from `lk` and `a`).
+        /// The same, transposed: [i][j] (the node values as one pass over the state).
+        lkt: Vec<f64>,
+        /// Every ℓ_j, j < POWERS, transposed ([i][j]; formed on first use from `lk` and `a`).
         lk_all: std::cell::OnceCell<Vec<f64>>,
         /// The segment's state matrix A (ns × ns, row-major).
         a: &'a [f64],
@@ -1261,7 +1266,8 @@ enum SigKind<'a> {
 }
 
 impl SigPiece<'_> {
-    /// Every left Krylov vector ℓ_j, j < POWERS, of a polynomial piece (formed once).
+    /// Every left Krylov vector ℓ_j, j < POWERS, of a polynomial piece, transposed
+    /// ([i][j]; formed once).
     fn krylov(&self) -> &[f64] {
         let SigKind::Poly {
             lk, lk_all, a, ns, ..
@@ -1273,9 +1279,39 @@ impl SigPiece<'_> {
             let mut all = vec![0.0; POWERS * ns];
             all[..lk.len()].copy_from_slice(lk);
             krylov_rows(a, *ns, &mut all, lk.len() / ns);
-            all
+            transpose_rows(&all, *ns)
         })
     }
+}
+
+/// [j][ns] → [i][j].
+fn transpose_rows(rows: &[f64], ns: usize) -> Vec<f64> {
+    let nj = rows.len() / ns;
+    let mut t = vec![0.0; rows.len()];
+    for j in 0..nj {
+        for i in 0..ns {
+            t[i * nj + j] = rows[j * ns + i];
+        }
+    }
+    t
+}
+
+/// c_j = scale · ℓ_j·h for j < K from the transposed ℓ ([i][K]): every ℓ_j·h summed over i
+/// in ascending order from the empty sum of `dot` (the same bits as K separate [`dot`]s),
+/// K sums at a time.
+#[inline]
+fn krylov_dots<const K: usize>(lkt: &[f64], h: &[f64], scale: f64) -> [f64; K] {
+    let zero: f64 = std::iter::empty::<f64>().sum();
+    let mut acc = [zero; K];
+    for (row, &x) in lkt.chunks_exact(K).zip(h) {
+        for j in 0..K {
+            acc[j] += row[j] * x;
+        }
+    }
+    for v in &mut acc {
+        *v *= scale;
+    }
+    acc
 }
 
 /// Rows `from..` of ℓ_j = (Aᵀ)^j ℓ in `lk` ([j][ns]) from the rows before them.
@@ -1344,7 +1380,7 @@ impl Signal<'_> {
             SigKind::Poly {
                 konst,
                 harm,
-                lk,
+                lkt,
                 h,
                 scale,
                 ns,
@@ -1354,15 +1390,9 @@ impl Signal<'_> {
                 let hn = &h[node * ns..(node + 1) * ns];
                 let mut out = [0.0; DERIVS];
                 if sigma == 0.0 {
-                    for d in 0..DERIVS {
-                        out[d] = scale * dot(&lk[d * ns..(d + 1) * ns], hn);
-                    }
+                    out = krylov_dots::<DERIVS>(lkt, hn, *scale);
                 } else {
-                    let lk = pc.krylov();
-                    let mut a = [0.0; POWERS];
-                    for j in 0..POWERS {
-                        a[j] = scale * dot(&lk[j * ns..(j + 1) * ns], hn);
-                    }
+                    let a = krylov_dots::<POWERS>(pc.krylov(), hn, *scale);
                     for d in 0..DERIVS {
                         // Σ_j a_{j+d} σ^j / j!  (Horner)
                         let mut s = 0.0;
@@ -1539,13 +1569,8 @@ impl Local<'_> {
         }
         let ns = *ns;
         let a = self.coef.get_or_init(|| {
-            let lk = pc.krylov();
             let hn = &h[self.node * ns..(self.node + 1) * ns];
-            let mut a = [0.0; POWERS];
-            for j in 0..POWERS {
-                a[j] = scale * dot(&lk[j * ns..(j + 1) * ns], hn);
-            }
-            a
+            krylov_dots::<POWERS>(pc.krylov(), hn, *scale)
         });
         let mut out = [0.0; DERIVS];
         for d in 0..DERIVS {
