@@ -33,8 +33,10 @@ pub struct Provenance<'a> {
     /// The validated train.
     pub train: &'a GearTrain,
     /// Statics at the case's pre-load: mesh forces, deflections, contact state of every mesh
-    /// (`contact`, `open`, `back_flank`) and release factors.
-    pub statics: &'a strutt_model::train::statics::TrainStatics,
+    /// (`contact`, `open`, `back_flank`) and release factors (absent from `modes`, whose
+    /// result carries them).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub statics: Option<&'a strutt_model::train::statics::TrainStatics>,
     /// Reference natural frequency ω_ref (rad/s) of the first mesh alone: τ = ω_ref t.
     pub omega_ref: f64,
 }
@@ -49,7 +51,7 @@ impl<'a> Provenance<'a> {
             case_file: case_file.to_string(),
             form: case.form,
             train: &case.train,
-            statics: &case.statics,
+            statics: Some(&case.statics),
             omega_ref: case.train.scales().omega_ref,
         }
     }
@@ -118,7 +120,10 @@ pub fn modes<'a>(
     r: &'a ModesResult,
 ) -> Document<'a, ModesBody<'a>> {
     Document {
-        provenance: Provenance::of(case, case_file),
+        provenance: Provenance {
+            statics: None,
+            ..Provenance::of(case, case_file)
+        },
         result: ModesBody {
             result: r,
             rpm_range: case.rpm_range,

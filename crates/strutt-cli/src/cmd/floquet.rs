@@ -137,13 +137,9 @@ pub fn run(args: Args) -> Result<u8, CliError> {
         let opts = opts_of(&args, None)?;
         return crate::cmd::floquet_train::run(&args.case, args.json, opts, args.mesh_phase);
     }
-    if let Some(dc) = crate::cmd::drive::load(&args.case)? {
-        let opts = opts_of(&args, dc.file.floquet.as_ref().and_then(|f| f.tolerance))?;
-        return crate::cmd::floquet_drive::run(dc, &args.case, args.json, opts, args.mesh_phase);
-    }
     if args.mesh_phase.is_some() {
         return Err(CliError::Input(
-            "`--mesh-phase` needs a [drive] case (two meshes)".into(),
+            "`--mesh-phase` needs a gear train with two meshes or more ([drive] or [train])".into(),
         ));
     }
     // `--rpm` is applied (and checked) by `resolve`, with every other flag.
@@ -186,11 +182,6 @@ fn opts_of(args: &Args, case_tolerance: Option<f64>) -> Result<FloquetOptions, C
     };
     opts.validate().map_err(map_err)?;
     Ok(opts)
-}
-
-/// Map a Floquet error to the CLI's (exit 2 for input, 3 for numerics).
-pub fn map_floquet_err(e: FloquetError) -> CliError {
-    map_err(e)
 }
 
 fn nearest_tongue(omega: f64) -> u64 {

@@ -171,64 +171,6 @@ pub struct Args {
     spring: Option<String>,
 }
 
-/// A drive map: refuse what the drive map does not support, then hand over.
-fn run_drive(dc: strutt_model::DriveCase, args: &Args) -> Result<u8, CliError> {
-    if args.stack.is_some() {
-        return Err(CliError::Input(
-            "`--stack` is not available for [drive] maps: a drive map already sweeps its second parameter (`--mesh-phase`, `--kappa MIN:MAX:N` or `--worm-stiffness`); run one map per value of a third one".into(),
-        ));
-    }
-    if args.zeta_axis.is_some() {
-        return Err(CliError::Input(
-            "`--zeta-axis` is not available for [drive] maps (the damping is the case's mesh_damping_ratio and worm_damping_ratio)".into(),
-        ));
-    }
-    if dc.file.map.as_ref().is_some_and(|m| m.stack.is_some()) {
-        return Err(CliError::Input(
-            "`map.stack` is not available for [drive] cases: a drive map already sweeps its second parameter; remove it".into(),
-        ));
-    }
-    crate::cmd::map_drive::run(dc, drive_args(args))
-}
-
-/// The drive map's arguments of a `strutt map` invocation (shared with `strutt merge`).
-pub fn drive_args(args: &Args) -> crate::cmd::map_drive::DriveMapArgs {
-    let (kappa_axis, kappa_value) = match args.kappa {
-        Some(KappaArg::Axis(a)) => (Some(a), None),
-        Some(KappaArg::Value(k)) => (None, Some(k)),
-        None => (None, None),
-    };
-    {
-        crate::cmd::map_drive::DriveMapArgs {
-            case_args: CaseArgs {
-                case: args.case.clone(),
-                zeta: args.zeta,
-                kappa: None,
-                omega: None,
-                rpm: None,
-                fbar: args.fbar,
-                eta: args.eta,
-                backlash: args.backlash,
-            },
-            omega: args.omega,
-            rpm: args.rpm,
-            kappa_axis,
-            kappa_value,
-            mesh_phase: args.mesh_phase,
-            worm_stiffness: args.worm_stiffness,
-            tolerance: args.tolerance,
-            threads: args.threads,
-            out: args.out.clone(),
-            no_plots: args.no_plots,
-            json: args.json,
-            no_trace: args.no_trace,
-            shard: args.shard,
-            no_resume: args.no_resume,
-            argv: canonical_argv(args),
-        }
-    }
-}
-
 /// Provenance plus, with gear data, the Ω axis in pinion rpm and mesh Hz and every traced
 /// tongue's critical point in rpm and Hz (flattened into map.json).
 #[derive(Serialize)]
@@ -269,11 +211,6 @@ struct Summary<'a> {
 
 fn input(e: MapError) -> CliError {
     CliError::Input(e.to_string())
-}
-
-/// The case file of a `strutt map` invocation.
-pub fn case_path(args: &Args) -> Option<PathBuf> {
-    args.case.clone()
 }
 
 /// Key of the map command's arguments (without output flags) in a map's identity.
@@ -549,15 +486,6 @@ pub fn run(args: Args) -> Result<u8, CliError> {
             "`--variation`, `--spring-stiffness`, `--mesh` and `--spring` apply to [train] cases"
                 .into(),
         ));
-    }
-    if let Some(dc) = args
-        .case
-        .as_ref()
-        .map(|c| strutt_model::DriveCase::load(c))
-        .transpose()?
-        .flatten()
-    {
-        return run_drive(dc, &args);
     }
     if args.mesh_phase.is_some() || args.worm_stiffness.is_some() || args.no_trace {
         return Err(CliError::Input(

@@ -9,11 +9,10 @@
 //! case file did not change since), reassembles the raster and hands it to the map
 //! command's own output stage: the same tracing, charts and JSON writer.
 
-use crate::cmd::{map, map_drive};
+use crate::cmd::map;
 use crate::common::CliError;
 use clap::Parser;
 use std::path::PathBuf;
-use strutt_map::drive_shard;
 use strutt_map::shard::{self, ShardError};
 
 /// Merge the shards of a map (`strutt map … --shard K/N --out DIR`) into the map a single
@@ -63,9 +62,6 @@ pub fn run(args: Args) -> Result<u8, CliError> {
     }
     if let Some(paths) = train_block_paths(&args.inputs)? {
         return merge_train(&args, &paths);
-    }
-    if let Some(paths) = drive_shard_paths(&args.inputs)? {
-        return merge_drive(&args, &paths);
     }
     let shards = shard::read_shards(&args.inputs).map_err(shard_error)?;
     let (identity, cost, shards) =
@@ -155,98 +151,6 @@ fn merge_train(args: &Args, paths: &[PathBuf]) -> Result<u8, CliError> {
     crate::cmd::map_train::finish(&case, &job, &map, &out_dir, args.no_plots, args.json)
 }
 
-/// The `*.shard` files of `inputs` (directories scanned, not recursively; files as given),
-/// in path order, when they are drive-map shards; `None` when they are single-mesh shards.
-fn drive_shard_paths(inputs: &[PathBuf]) -> Result<Option<Vec<PathBuf>>, CliError> {
-    let mut paths = Vec::new();
-    for input in inputs {
-        if input.is_dir() {
-            let rd = std::fs::read_dir(input)
-                .map_err(|e| CliError::Io(format!("{}: cannot list: {e}", input.display())))?;
-            for e in rd.flatten() {
-                let p = e.path();
-                if p.extension().is_some_and(|x| x == shard::SHARD_EXT) {
-                    paths.push(p);
-                }
-            }
-        } else {
-            paths.push(input.clone());
-        }
-    }
-    paths.sort();
-    let mut drive = 0;
-    for p in &paths {
-        let mut head = [0u8; 8];
-        let is = std::fs::File::open(p)
-            .and_then(|mut f| std::io::Read::read_exact(&mut f, &mut head))
-            .is_ok()
-            && drive_shard::is_drive_block(&head);
-        drive += usize::from(is);
-    }
-    if drive == 0 {
-        return Ok(None);
-    }
-    if drive != paths.len() {
-        return Err(CliError::Input(format!(
-            "{} mixes drive-map and single-mesh shards: merge the shards of one map",
-            inputs
-                .iter()
-                .map(|p| p.display().to_string())
-                .collect::<Vec<_>>()
-                .join(", ")
-        )));
-    }
-    Ok(Some(paths))
-}
-
-/// Merge drive-map shards: check them, rebuild the map command from their identity, check
-/// that the case still resolves to the same map, assemble the rows and hand them to the
-/// drive map's own output stage.
-fn merge_drive(args: &Args, paths: &[PathBuf]) -> Result<u8, CliError> {
-    let mut shards = Vec::with_capacity(paths.len());
-    for p in paths {
-        let (header, rows) = drive_shard::read_block(p).map_err(shard_error)?;
-        shards.push(drive_shard::DriveShardFile {
-            path: p.clone(),
-            header,
-            rows,
-        });
-    }
-    let (identity, shards) =
-        drive_shard::check_shards(shards, &args.inputs).map_err(shard_error)?;
-    let first = shards[0].path.clone();
-    let fingerprint = shards[0].header.fingerprint.clone();
-    let cmd = map_command(args, &identity, &first)?;
-    let case = cmd.args_case().ok_or_else(|| {
-        CliError::Input(format!(
-            "shard {} is corrupt: its map command has no case file",
-            first.display()
-        ))
-    })?;
-    let dc = strutt_model::DriveCase::load(&case)?.ok_or_else(|| {
-        CliError::Input(format!(
-            "the shards in {} are of a drive map, but {} has no [drive] table now (was the case file edited since?)",
-            first.parent().unwrap_or(&first).display(),
-            case.display()
-        ))
-    })?;
-    let da = map::drive_args(&cmd.args);
-    let prep = map_drive::prepare(dc, &da)?;
-    if shard::fingerprint(&prep.identity) != fingerprint {
-        let what = shard::identity_difference(&identity, &prep.identity)
-            .map(|(field, then, now)| format!("`{field}` was {then}, is now {now}"))
-            .unwrap_or_else(|| "the identity differs".into());
-        return Err(CliError::Input(format!(
-            "the shards in {} were computed for another state of the case (was the case file edited since?): {what}",
-            first.parent().unwrap_or(&first).display()
-        )));
-    }
-    let rows = drive_shard::rows_for(&prep.spec, shards).map_err(shard_error)?;
-    let map = strutt_map::drive::assemble(&prep.spec, rows)
-        .map_err(|e| CliError::Numerical(e.to_string()))?;
-    map_drive::finish(&prep, &da, map)
-}
-
 /// The map command stored in a shard identity, with this merge's output flags.
 fn map_command(
     args: &Args,
@@ -282,10 +186,4 @@ fn map_command(
             full.join(" ")
         ))
     })
-}
-
-impl MapCommand {
-    fn args_case(&self) -> Option<PathBuf> {
-        map::case_path(&self.args)
-    }
 }

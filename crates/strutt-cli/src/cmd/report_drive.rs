@@ -14,7 +14,7 @@ pub fn run(case: DriveCase, out: Option<PathBuf>, json: bool) -> Result<u8, CliE
         ReportError::Input(m) => CliError::Input(m),
         ReportError::Numerical(m) => CliError::Numerical(m),
     })?;
-    let limit = crate::cmd::floquet_drive::LIOUVILLE_FACTOR * strutt_floquet::DEFAULT_TOLERANCE;
+    let limit = crate::cmd::floquet_train::LIOUVILLE_FACTOR * strutt_floquet::DEFAULT_TOLERANCE;
     let lr = report.results.liouville_residual_max;
     if lr.is_nan() || lr > limit {
         return Err(CliError::Numerical(format!(
