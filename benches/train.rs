@@ -7,7 +7,12 @@
 //! - `dual_rect/{old,train}`: the bull window with a rectangular mesh (ε = 1.55, r = 0.6);
 //! - `reducer/{rect,cosine}`: one point of a two-stage reducer (4 bodies, servo-grounded
 //!   input) over its common period of 100 + 21 mesh cycles, rectangular meshes (exact
-//!   segments) and cosine meshes (Taylor).
+//!   segments) and cosine meshes (Taylor);
+//! - `two_stage/rpm=…`: one point of reports/cases/two_stage.toml (6 bodies, free, 101 + 23
+//!   mesh cycles, rectangular meshes); at 300 rpm σT ≈ 777 (the running scale of the product);
+//! - `preload/rpm=…`: one speed of the robot joint's pre-load sizing (`preload_at`: the
+//!   periodic orbit of both superposition cases and the feasible interval from its located
+//!   ratio extrema), at the slow end (many subintervals) and the fast end of its range.
 //!
 //! Per point: divide a 100-point figure by 100. Run: `cargo bench --bench train`
 //! (add `-- --quick` for a short run).
@@ -164,6 +169,45 @@ fn reducer_bench(c: &mut Criterion) {
     g.finish();
 }
 
+fn case_train(name: &str) -> GearTrain {
+    let path = format!("{}/reports/cases/{name}.toml", env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(path).expect("case");
+    strutt::model::case::CaseFile::from_toml(&text)
+        .expect("toml")
+        .train
+        .expect("[train]")
+        .build()
+        .expect("train")
+}
+
+fn two_stage_bench(c: &mut Criterion) {
+    let t = case_train("two_stage");
+    let sys = FloquetSystem::new(&t).expect("system");
+    let o = FloquetOptions::default();
+    let mut ws = FloquetWorkspace::default();
+    let mut g = c.benchmark_group("two_stage");
+    for rpm in [300.0, 1300.0] {
+        g.bench_function(format!("rpm={rpm}"), |b| {
+            b.iter(|| black_box(point(black_box(&sys), rpm, &o, &mut ws).expect("ok")))
+        });
+    }
+    g.finish();
+}
+
+fn preload_bench(c: &mut Criterion) {
+    let t = case_train("robot_joint");
+    let o = strutt_train::forced::ForcedOptions::default();
+    let mut g = c.benchmark_group("preload");
+    for rpm in [20.0, 1000.0] {
+        g.bench_function(format!("rpm={rpm}"), |b| {
+            b.iter(|| {
+                black_box(strutt_train::preload::preload_at(black_box(&t), rpm, &o).expect("ok"))
+            })
+        });
+    }
+    g.finish();
+}
+
 fn train(c: &mut Criterion) {
     let cos = |kappa| MeshStiffness::Cosine { kappa, phase: 0.0 };
     window(c, "dual_bull", &cos(0.1), 560.0, 720.0);
@@ -175,6 +219,8 @@ fn train(c: &mut Criterion) {
     };
     window(c, "dual_rect", &rect, 560.0, 720.0);
     reducer_bench(c);
+    two_stage_bench(c);
+    preload_bench(c);
 }
 
 criterion_group!(benches, train);
