@@ -676,6 +676,69 @@ fn two_orbits_coexist_between_the_folds() {
     }
 }
 
+/// Pseudo-arclength continuation passes the folds: from the all-closed orbit at 600 rpm up
+/// to 700 rpm the branch turns back at the fold where the natural-parameter up-sweep stops
+/// (629.64 rpm) and forward again where the down-sweep stops (617.21 rpm), both within
+/// 0.05 rpm (the natural sweeps stop within their last halved step, 10/2⁸ rpm, of the fold),
+/// and ends on the orbit found directly at 700 rpm (1e-8).
+#[test]
+fn arclength_passes_the_folds() {
+    use strutt_train::contact::{ArcOptions, continue_arclength};
+    let train = robot_joint();
+    let p = train.preload_magnitude();
+    let t0 = std::time::Instant::now();
+    let br = continue_arclength(
+        &train,
+        p,
+        600.0,
+        700.0,
+        None,
+        &ContactOptions::default(),
+        &ShootingOptions::default(),
+        &ArcOptions::default(),
+    )
+    .unwrap();
+    let folds: Vec<f64> = br.folds.iter().map(|f| f.rpm).collect();
+    eprintln!(
+        "arclength 600→700 rpm: {} points, folds {folds:?}, stop {:?}, {:?}",
+        br.points.len(),
+        br.stop,
+        t0.elapsed()
+    );
+    assert!(br.stop.is_none());
+    // The up-sweep converged at 629.6362 rpm and failed 10/2⁸ rpm beyond; the down-sweep
+    // converged at 617.2089 rpm: each fold lies within 0.05 rpm, on the far side.
+    assert!(
+        folds.iter().any(|f| (629.6312..629.6862).contains(f)),
+        "{folds:?}"
+    );
+    assert!(
+        folds.iter().any(|f| (617.1589..617.2139).contains(f)),
+        "{folds:?}"
+    );
+    let last = br.points.last().unwrap();
+    let direct = periodic_orbit(
+        &train,
+        last.rpm,
+        p,
+        &ContactOptions::default(),
+        &ShootingOptions::default(),
+    )
+    .unwrap();
+    let scale = direct.y0.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    let d = direct
+        .y0
+        .iter()
+        .zip(&last.y0)
+        .fold(0.0f64, |a, (x, y)| a.max((x - y).abs()));
+    assert!(
+        last.rpm >= 700.0 && d <= 1e-8 * scale,
+        "{} rpm: {:e}",
+        last.rpm,
+        d / scale
+    );
+}
+
 /// Timing and coverage of a sweep over the robot joint's whole range (run with
 /// `--ignored`): up and down in 10 rpm steps, prints the work and what was found.
 #[test]

@@ -53,7 +53,10 @@ pub use law::{DampingLaw, MeshLaw};
 pub use orbit::{
     ContactOrbit, MeshContact, ShootingOptions, StateInterval, periodic_orbit, periodic_orbit_from,
 };
-pub use sweep::{Branch, Crossing, Located, Stop, SweepOptions, continue_in_speed};
+pub use sweep::{
+    ArcBranch, ArcOptions, Branch, Crossing, Fold, Located, Stop, SweepOptions, continue_arclength,
+    continue_in_speed,
+};
 
 use thiserror::Error;
 

@@ -261,3 +261,261 @@ fn locate(
         width: (hi.rpm - lo.rpm).abs(),
     }
 }
+
+/// Speed scale (rpm) of the arclength: the unknowns are (y / ‖y₀‖, rpm / this).
+pub const ARC_RPM_SCALE: f64 = 100.0;
+/// Samples of the Hermite interpolant of rpm(s) across a fold.
+const FOLD_SAMPLES: usize = 10_000;
+/// Relative speed step of the central difference ∂P/∂rpm.
+const RPM_DIFF: f64 = 1e-7;
+
+/// Options of the pseudo-arclength continuation.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ArcOptions {
+    /// First step (scaled arclength, default 0.05).
+    pub step: f64,
+    /// Largest step (default 0.2).
+    pub max_step: f64,
+    /// Smallest step before the continuation gives up (default 1e-6).
+    pub min_step: f64,
+    /// Most points (default 2000).
+    pub max_points: usize,
+    /// Corrector iterations per step (default 8).
+    pub max_corrector: usize,
+}
+
+impl Default for ArcOptions {
+    fn default() -> Self {
+        ArcOptions {
+            step: 0.05,
+            max_step: 0.2,
+            min_step: 1e-6,
+            max_points: 2000,
+            max_corrector: 8,
+        }
+    }
+}
+
+/// A fold located on the arclength branch (the sign change of d rpm / ds).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Fold {
+    /// Speed (rpm), interpolated between the two points where d rpm / ds changes sign.
+    pub rpm: f64,
+    /// Index of the point after the fold.
+    pub point: usize,
+}
+
+/// The branch of the pseudo-arclength continuation.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ArcBranch {
+    /// Converged orbits along the arclength.
+    pub points: Vec<ContactOrbit>,
+    /// Folds.
+    pub folds: Vec<Fold>,
+    /// Why it stopped before the end speed, if it did.
+    pub stop: Option<String>,
+}
+
+/// P(y) and its Jacobian (Φ, ∂P/∂rpm) at `rpm`.
+fn map_and_jacobian(
+    train: &GearTrain,
+    rpm: f64,
+    preload: f64,
+    y: &[f64],
+    opts: &ContactOptions,
+) -> Result<(Vec<f64>, Vec<f64>, Vec<f64>), ContactError> {
+    use super::flow::WalkMode;
+    let mut model = ContactModel::new(train, rpm, preload, opts)?;
+    let w = model.walk(y, &WalkMode::Events, true, false)?;
+    let h = RPM_DIFF * rpm;
+    let mut mp = ContactModel::new(train, rpm + h, preload, opts)?;
+    let mut mm = ContactModel::new(train, rpm - h, preload, opts)?;
+    let yp = mp.walk(y, &WalkMode::Events, false, false)?.y;
+    let ym = mm.walk(y, &WalkMode::Events, false, false)?.y;
+    let dp: Vec<f64> = yp
+        .iter()
+        .zip(&ym)
+        .map(|(a, b)| (a - b) / (2.0 * h))
+        .collect();
+    Ok((w.y, w.phi.expect("asked for"), dp))
+}
+
+/// Solve the (ns+1) square system a x = b (row-major) in place.
+fn solve_square(a: &[f64], b: &mut [f64]) -> bool {
+    let n = b.len();
+    match super::linalg::Lu::new(a, n) {
+        Some(lu) => {
+            lu.solve(b);
+            b.iter().all(|v| v.is_finite())
+        }
+        None => false,
+    }
+}
+
+/// Pseudo-arclength continuation of the periodic orbit from `rpm_start` towards `rpm_end`
+/// in (y, rpm): tangent predictor, Newton corrector on [P(y) − y; tᵀ(x − x_pred)] with the
+/// exact monodromy and ∂P/∂rpm by central differences of the exact map; the step grows after
+/// an easy corrector and halves after a failed one; folds where d rpm/ds changes sign.
+#[allow(clippy::too_many_arguments)]
+pub fn continue_arclength(
+    train: &GearTrain,
+    preload: f64,
+    rpm_start: f64,
+    rpm_end: f64,
+    start: Option<&[f64]>,
+    opts: &ContactOptions,
+    shooting: &ShootingOptions,
+    arc: &ArcOptions,
+) -> Result<ArcBranch, ContactError> {
+    if !(arc.step > 0.0 && arc.max_step >= arc.step && arc.min_step > 0.0) {
+        return Err(ContactError::invalid(
+            "arclength options",
+            format!("{arc:?}"),
+            "0 < min_step, 0 < step ≤ max_step",
+        ));
+    }
+    let first = solve(train, rpm_start, preload, start, opts, shooting)?;
+    let ns = first.y0.len();
+    let ys = first
+        .y0
+        .iter()
+        .fold(0.0f64, |a, v| a.max(v.abs()))
+        .max(f64::MIN_POSITIVE);
+    let dir = (rpm_end - rpm_start).signum();
+    // Scaled unknowns x = (y / ys, rpm / rs).
+    let mut x: Vec<f64> = first.y0.iter().map(|v| v / ys).collect();
+    x.push(rpm_start / ARC_RPM_SCALE);
+    let mut t = vec![0.0; ns + 1];
+    t[ns] = dir;
+    let mut branch = ArcBranch {
+        points: vec![first],
+        folds: vec![],
+        stop: None,
+    };
+    let mut s = arc.step;
+    let bordered = |jy: &[f64], jr: &[f64], tv: &[f64]| {
+        // [[Φ − I, ∂P/∂r̃pm]; tᵀ]
+        let m = ns + 1;
+        let mut a = vec![0.0; m * m];
+        for i in 0..ns {
+            for j in 0..ns {
+                a[i * m + j] = jy[i * ns + j] - f64::from(u8::from(i == j));
+            }
+            a[i * m + ns] = jr[i];
+        }
+        a[ns * m..].copy_from_slice(tv);
+        a
+    };
+    // The tangent at the first point: [J; tᵀ_prev] t = [0; 1].
+    let tangent = |x: &[f64], t_prev: &[f64]| -> Result<Vec<f64>, ContactError> {
+        let y: Vec<f64> = x[..ns].iter().map(|v| v * ys).collect();
+        let (_, phi, dp) = map_and_jacobian(train, x[ns] * ARC_RPM_SCALE, preload, &y, opts)?;
+        let jr: Vec<f64> = dp.iter().map(|v| v * ARC_RPM_SCALE / ys).collect();
+        let a = bordered(&phi, &jr, t_prev);
+        let mut b = vec![0.0; ns + 1];
+        b[ns] = 1.0;
+        if !solve_square(&a, &mut b) {
+            return Err(ContactError::Numerical {
+                rpm: x[ns] * ARC_RPM_SCALE,
+                what: "the bordered Jacobian is singular (a branch point)".into(),
+            });
+        }
+        let n = b.iter().map(|v| v * v).sum::<f64>().sqrt();
+        Ok(b.iter().map(|v| v / n).collect())
+    };
+    t = tangent(&x, &t)?;
+    while branch.points.len() < arc.max_points {
+        let rpm_now = x[ns] * ARC_RPM_SCALE;
+        if (rpm_end - rpm_now) * dir <= 0.0 {
+            break;
+        }
+        // Predictor and corrector.
+        let xp: Vec<f64> = x.iter().zip(&t).map(|(a, b)| a + s * b).collect();
+        let mut xc = xp.clone();
+        let mut ok = false;
+        let mut iters = 0;
+        let mut residual = 0.0;
+        for it in 0..arc.max_corrector {
+            iters = it + 1;
+            let rpm = xc[ns] * ARC_RPM_SCALE;
+            if !(rpm.is_finite() && rpm > 0.0) {
+                break;
+            }
+            let y: Vec<f64> = xc[..ns].iter().map(|v| v * ys).collect();
+            let Ok((py, phi, dp)) = map_and_jacobian(train, rpm, preload, &y, opts) else {
+                break;
+            };
+            let jr: Vec<f64> = dp.iter().map(|v| v * ARC_RPM_SCALE / ys).collect();
+            let mut rhs: Vec<f64> = (0..ns).map(|i| -(py[i] - y[i]) / ys).collect();
+            let rn = rhs.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            rhs.push(-(0..=ns).map(|i| t[i] * (xc[i] - xp[i])).sum::<f64>());
+            let xn = xc[..ns].iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            if rn <= shooting.tolerance * xn && it > 0 {
+                residual = rn / xn;
+                ok = true;
+                break;
+            }
+            let a = bordered(&phi, &jr, &t);
+            if !solve_square(&a, &mut rhs) {
+                break;
+            }
+            for i in 0..=ns {
+                xc[i] += rhs[i];
+            }
+        }
+        if !ok {
+            s *= 0.5;
+            if s < arc.min_step {
+                branch.stop = Some(format!(
+                    "the corrector failed with the step at its minimum {} near {rpm_now:.4} rpm",
+                    arc.min_step
+                ));
+                return Ok(branch);
+            }
+            continue;
+        }
+        let rpm = xc[ns] * ARC_RPM_SCALE;
+        let y: Vec<f64> = xc[..ns].iter().map(|v| v * ys).collect();
+        let mut model = ContactModel::new(train, rpm, preload, opts)?;
+        let o = super::orbit::analyze(train, &mut model, &y, iters, residual, 0)?;
+        let t_new = tangent(&xc, &t)?;
+        if t_new[ns] * t[ns] < 0.0 {
+            // d rpm/ds changed sign: a fold between the two points, at the extremum of the
+            // cubic Hermite interpolant of rpm(s) (values and slopes d rpm/ds at both ends).
+            let h = x
+                .iter()
+                .zip(&xc)
+                .map(|(a, b)| (a - b) * (a - b))
+                .sum::<f64>()
+                .sqrt();
+            let (r0, r1) = (x[ns], xc[ns]);
+            let (d0, d1) = (t[ns] * h, t_new[ns] * h);
+            let herm = |u: f64| {
+                let (u2, u3) = (u * u, u * u * u);
+                (2.0 * u3 - 3.0 * u2 + 1.0) * r0
+                    + (u3 - 2.0 * u2 + u) * d0
+                    + (-2.0 * u3 + 3.0 * u2) * r1
+                    + (u3 - u2) * d1
+            };
+            let ext = (0..=FOLD_SAMPLES)
+                .map(|k| herm(k as f64 / FOLD_SAMPLES as f64))
+                .fold(if d0 > 0.0 { f64::MIN } else { f64::MAX }, |a, v| {
+                    if d0 > 0.0 { a.max(v) } else { a.min(v) }
+                });
+            branch.folds.push(Fold {
+                rpm: ext * ARC_RPM_SCALE,
+                point: branch.points.len(),
+            });
+        }
+        branch.points.push(o);
+        x = xc;
+        t = t_new;
+        if iters <= 3 {
+            s = (1.5 * s).min(arc.max_step);
+        }
+    }
+    if branch.points.len() >= arc.max_points {
+        branch.stop = Some(format!("{} points reached (max_points)", arc.max_points));
+    }
+    Ok(branch)
+}
