@@ -347,6 +347,18 @@ pub fn rpm_axis_to_omega(
     })
 }
 
+/// The CLI error of a drive solve: an invalid input (exit 2) or a numerical failure (exit 3).
+pub fn drive_err(e: strutt_sim::drive_forced::DriveForcedError) -> CliError {
+    match e {
+        strutt_sim::drive_forced::DriveForcedError::Invalid { .. } => {
+            CliError::Input(e.to_string())
+        }
+        strutt_sim::drive_forced::DriveForcedError::Numerical { .. } => {
+            CliError::Numerical(e.to_string())
+        }
+    }
+}
+
 /// Write `bytes` to `path` atomically: a temporary file in the same directory, then rename.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CliError> {
     write_atomic_with(path, |f| f.write_all(bytes))

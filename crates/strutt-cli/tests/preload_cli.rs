@@ -123,7 +123,9 @@ fn frc_simulate_reverse_on_a_drive() {
         serde_json::from_str(&std::fs::read_to_string(d.join("frc_drive.json")).unwrap()).unwrap();
     assert!(!v["opening_rpm"].as_array().unwrap().is_empty());
     let d = tmp("sim");
-    let v = json(&[
+    // Ten periods with contact lost are not a settled run: the JSON is written and the
+    // settling check fails the exit (1).
+    let out = run(&[
         "simulate",
         CASE,
         "--rpm",
@@ -135,6 +137,9 @@ fn frc_simulate_reverse_on_a_drive() {
         "--no-plots",
         "--json",
     ]);
+    assert_eq!(out.status.code(), Some(1));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["settled"]["settled"], serde_json::json!(false));
     assert!(!v["events"][1]["separations"].as_array().unwrap().is_empty());
     let d = tmp("rev");
     let out = run(&[

@@ -1,7 +1,7 @@
 //! `strutt frc` on a [drive] case: mesh-force envelopes of the periodic forced response
 //! (both meshes in contact) against pinion speed (issue 12).
 use crate::cmd::drive::{self, DriveProvenance};
-use crate::cmd::response_drive::map_err;
+use crate::common::drive_err as map_err;
 use crate::common::{CaseArgs, CliError, to_json, write_atomic};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -44,6 +44,17 @@ pub fn run(
     no_charts: bool,
 ) -> Result<u8, CliError> {
     drive::reject_single_mesh_flags(args)?;
+    // One speed has no curve: --rpm / --omega were ignored here (the default range ran).
+    if args.rpm.is_some() || args.omega.is_some() {
+        return Err(CliError::Input(format!(
+            "`{}` is one speed; a [drive] frc curve spans `--rpm-min` to `--rpm-max` with `--points` speeds (one speed: `strutt response CASE --rpm R`)",
+            if args.rpm.is_some() {
+                "--rpm"
+            } else {
+                "--omega"
+            }
+        )));
+    }
     if let Some(o) = &out {
         crate::common::check_out_dir(o, "--out")?;
     }
@@ -141,9 +152,23 @@ pub fn run(
     if json {
         print!("{text}");
     } else {
+        use strutt_model::view::sig4;
+        // "every speed" only of a grid: one speed is that speed.
+        let (grid, every) = if points == 1 {
+            (
+                format!("1 speed, {} rpm", sig4(rpm_min)),
+                format!("at the one speed computed ({} rpm)", sig4(rpm_min)),
+            )
+        } else {
+            (
+                format!("{points} speeds {}–{} rpm", sig4(rpm_min), sig4(rpm_max)),
+                format!("at every one of the {points} speeds computed"),
+            )
+        };
         println!(
-            "case: {}   mesh-force envelopes, {} speeds {:.3}–{:.3} rpm, pre-load {:.4} N m",
-            dc.name, points, rpm_min, rpm_max, tp
+            "case: {}   mesh-force envelopes, {grid}, pre-load {} N m",
+            dc.name,
+            sig4(tp)
         );
         println!("  contact state: {}", dc.statics.describe());
         let ok: Vec<&DriveResponse> = res.iter().filter(|r| valid(r)).collect();
@@ -154,12 +179,12 @@ pub fn run(
                 .max_by(|a, b| a.dynamic_factor.total_cmp(&b.dynamic_factor)),
         ) {
             (Some(wmin), Some(kmax)) => println!(
-                "  over the {} speeds where the linear orbit is valid (stable, contact kept): smallest F_B {:.6} N at {:.3} rpm;  largest K_v {:.6} at {:.3} rpm",
+                "  over the {} of {points} speeds where the linear orbit is valid (stable, contact kept): smallest F_B {} N at {} rpm;  largest K_v {} at {} rpm",
                 ok.len(),
-                wmin.force[1].min,
-                wmin.rpm,
-                kmax.dynamic_factor,
-                kmax.rpm
+                sig4(wmin.force[1].min),
+                sig4(wmin.rpm),
+                sig4(kmax.dynamic_factor),
+                sig4(kmax.rpm)
             ),
             _ => println!("  the linear orbit is valid at none of the speeds"),
         }
@@ -170,31 +195,35 @@ pub fn run(
                 .min_by(|a, b| a.force[1].min.total_cmp(&b.force[1].min))
                 .expect("non-empty");
             println!(
-                "  CONTACT LOST on the linear orbit at {} of the speeds ({:.3}–{:.3} rpm, shaded): the values there are linear (contact assumed), not valid (linear (contact assumed) smallest F_B {:.6} N at {:.3} rpm); the valid orbit: `strutt response --rpm R` or `strutt sweep`",
+                "  CONTACT LOST on the linear orbit at {} of the speeds ({}–{} rpm, shaded): the values there are linear (contact assumed), not valid (linear (contact assumed) smallest F_B {} N at {} rpm); the valid orbit: `strutt response --rpm R` or `strutt sweep`",
                 lost.len(),
-                lost[0].rpm,
-                lost[lost.len() - 1].rpm,
-                w.force[1].min,
-                w.rpm
+                sig4(lost[0].rpm),
+                sig4(lost[lost.len() - 1].rpm),
+                sig4(w.force[1].min),
+                sig4(w.rpm)
             );
         } else if doc.opening_rpm.is_empty() && doc.unstable.is_empty() {
-            println!("  both meshes stay closed at every speed");
+            println!("  both meshes stay closed {every}");
         } else if doc.opening_rpm.is_empty() {
             println!(
-                "  both meshes stay closed on the linear orbit at every speed, but it is UNSTABLE at some (below)"
+                "  both meshes stay closed on the linear orbit {every}, but it is UNSTABLE at some (below)"
             );
         } else {
             println!(
-                "  a mesh is OPEN at {} of the speeds ({:.3}–{:.3} rpm): see `strutt preload`",
+                "  a mesh is OPEN at {} of the speeds ({}–{} rpm): see `strutt preload`",
                 doc.opening_rpm.len(),
-                doc.opening_rpm[0],
-                doc.opening_rpm[doc.opening_rpm.len() - 1]
+                sig4(doc.opening_rpm[0]),
+                sig4(doc.opening_rpm[doc.opening_rpm.len() - 1])
             );
         }
         for u in &doc.unstable {
             println!(
-                "  WARNING: linear orbit UNSTABLE at {:.3}–{:.3} rpm (shaded; worst ρ = {:.6} at {:.3} rpm: {}): not what the drive does, nothing claimed there",
-                u.rpm_from, u.rpm_to, u.max_spectral_radius, u.worst_rpm, u.reason
+                "  WARNING: linear orbit UNSTABLE at {}–{} rpm (shaded; worst ρ = {} at {} rpm: {}): not what the drive does, nothing claimed there",
+                sig4(u.rpm_from),
+                sig4(u.rpm_to),
+                sig4(u.max_spectral_radius),
+                sig4(u.worst_rpm),
+                u.reason
             );
         }
         println!("wrote {}", out_dir.display());

@@ -87,6 +87,16 @@ struct Output<'a> {
     /// The response in physical units (case with gear data and a length scale).
     #[serde(skip_serializing_if = "Option::is_none")]
     physical: Option<strutt_model::PhysicalPoint>,
+    /// The mean-force check: |⟨k f(x)⟩ − F̄| relative to max(|F̄|, |F|) against its tolerance
+    /// (exit 1 when it fails).
+    mean_force_check: MeanForceCheck,
+}
+
+#[derive(Serialize)]
+struct MeanForceCheck {
+    relative_residual: f64,
+    tolerance: f64,
+    passed: bool,
 }
 
 /// Run.
@@ -149,6 +159,14 @@ pub fn run(args: Args) -> Result<u8, CliError> {
             response: &r,
             orbit,
             physical,
+            mean_force_check: {
+                let rel = relative_mean_force(&case.params, &r);
+                MeanForceCheck {
+                    relative_residual: rel,
+                    tolerance: MEAN_FORCE_TOLERANCE,
+                    passed: rel <= MEAN_FORCE_TOLERANCE,
+                }
+            },
         };
         print!("{}", to_json(&out)?);
     } else {
@@ -158,7 +176,51 @@ pub fn run(args: Args) -> Result<u8, CliError> {
             print!("{}", crate::common::physical_table(ph, &dte));
         }
     }
-    Ok(truncation_exit(&opts, &case.params, r.truncation_error))
+    let mean_exit = mean_force_exit(&case.params, &r);
+    Ok(truncation_exit(&opts, &case.params, r.truncation_error).max(mean_exit))
+}
+
+/// Largest mean-force residual |⟨k f(x)⟩ − F̄| accepted, relative to the force scale
+/// max(|F̄|, |k f(x)| over the orbit): Newton converges the mean balance to ≈ 1e-12 of that
+/// scale and ⟨k f(x)⟩ is an independent Gauss–Legendre quadrature, so 1e-6 is failed only by
+/// an orbit that does not satisfy its own mean balance (a broken solve, or a force scale
+/// beyond the rounding of its parts).
+pub(crate) const MEAN_FORCE_TOLERANCE: f64 = 1e-6;
+
+/// The mean-force scale of an orbit: max(|F̄|, |min F|, |max F|) (F = k f(x), dimensionless).
+pub(crate) fn mean_force_scale(params: &strutt_model::Params, r: &PeriodicResponse) -> f64 {
+    params
+        .fbar
+        .abs()
+        .max(r.force.min.abs())
+        .max(r.force.max.abs())
+}
+
+/// Exit code of the mean-force check: 1 (a check failed) with an error line when the
+/// residual, relative to [`mean_force_scale`], is above [`MEAN_FORCE_TOLERANCE`]; else 0.
+fn mean_force_exit(params: &strutt_model::Params, r: &PeriodicResponse) -> u8 {
+    let rel = relative_mean_force(params, r);
+    if rel > MEAN_FORCE_TOLERANCE || rel.is_nan() {
+        eprintln!(
+            "error: check failed: the orbit does not satisfy its mean-force balance: |⟨k f(x)⟩ − F̄| = {} is {} of the force scale {} (allowed {MEAN_FORCE_TOLERANCE:.0e})",
+            strutt_model::view::sig4(r.mean_force_residual),
+            strutt_model::view::sig4(rel),
+            strutt_model::view::sig4(mean_force_scale(params, r)),
+        );
+        1
+    } else {
+        0
+    }
+}
+
+/// |⟨k f(x)⟩ − F̄| / [`mean_force_scale`] (0 for a zero scale and residual).
+pub(crate) fn relative_mean_force(params: &strutt_model::Params, r: &PeriodicResponse) -> f64 {
+    let scale = mean_force_scale(params, r);
+    if r.mean_force_residual == 0.0 {
+        0.0
+    } else {
+        r.mean_force_residual / scale
+    }
 }
 
 /// Exit code of the truncation check (shared with `strutt frc`): 3 with a warning when the
@@ -270,7 +332,18 @@ fn table(name: &str, p: &strutt_model::Params, r: &PeriodicResponse) -> String {
         );
     }
     let _ = writeln!(s, "checks");
-    let _ = writeln!(s, "  |⟨k f(x)⟩ − F̄|          {:.2e}", r.mean_force_residual);
+    let rel = relative_mean_force(p, r);
+    let _ = writeln!(
+        s,
+        "  |⟨k f(x)⟩ − F̄|          {:.2e}  ({:.2e} of the force scale; {} ≤ {MEAN_FORCE_TOLERANCE:.0e})",
+        r.mean_force_residual,
+        rel,
+        if rel <= MEAN_FORCE_TOLERANCE {
+            "passes"
+        } else {
+            "FAILS"
+        }
+    );
     let _ = writeln!(s, "  Liouville residual      {:.2e}", st.liouville_residual);
     match r.method {
         strutt_hb::SolverMethod::PiecewiseExact => {

@@ -2,7 +2,7 @@
 //! contact states through a load and speed reversal, against half the required pre-load and
 //! a single pinion with the same backlash.
 use crate::cmd::drive::DriveProvenance;
-use crate::cmd::response_drive::map_err;
+use crate::common::drive_err as map_err;
 use crate::common::{CliError, to_json, write_atomic};
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -73,6 +73,9 @@ struct Output<'a> {
     study: &'a ReverseStudyResult,
 }
 
+/// Cap on the RK4 steps of the three reversal runs (≈ 1e6 steps/s: about a minute).
+const REVERSE_MAX_STEPS: f64 = 5e7;
+
 /// Run.
 pub fn run(args: Args) -> Result<u8, CliError> {
     let dc = DriveCase::load(&args.case)?.ok_or_else(|| {
@@ -104,11 +107,36 @@ pub fn run(args: Args) -> Result<u8, CliError> {
     };
     opts.validate()
         .map_err(|e| CliError::Input(e.to_string().replace("invalid `", "invalid `reverse.")))?;
-    let steps = 3.0 * opts.duration / default_step(&dc.model, opts.wh);
-    if steps > 2e9 {
-        return Err(CliError::Input(format!(
-            "reversal too long: ≈ {steps:.3e} RK4 steps (limit 2e9); shorten [reverse] duration"
-        )));
+    // Work estimate before the runs: three runs of duration/h RK4 steps, h resolving the
+    // free vibrations and the mesh excitation at the initial speed.
+    let w_nat = default_step(&dc.model, 1.0).recip();
+    let w = strutt_sim::drive_contact::fastest_frequency(&dc.model, opts.speed_rpm);
+    let steps = 3.0 * opts.duration * w / opts.wh;
+    if steps > REVERSE_MAX_STEPS {
+        use strutt_model::view::sig4;
+        // Largest speed whose excitation fits: j ω_e ≤ cap wh / (3 duration).
+        let w_cap = REVERSE_MAX_STEPS * opts.wh / (3.0 * opts.duration);
+        let j = strutt_sim::drive_contact::excitation_order(&dc.model);
+        let rpm_cap =
+            w_cap * 60.0 / (2.0 * std::f64::consts::PI * f64::from(dc.model.pinion_teeth) * j);
+        return Err(CliError::Input(
+            if w_nat * 3.0 * opts.duration / opts.wh > REVERSE_MAX_STEPS {
+                format!(
+                    "invalid `reverse.duration` = {}: ≈ {} RK4 steps for the drive's free vibrations alone (cap {REVERSE_MAX_STEPS:.0e}); shorten it",
+                    opts.duration,
+                    sig4(steps)
+                )
+            } else {
+                format!(
+                    "invalid `reverse.speed_rpm` = {}: the step must resolve the mesh excitation (order {j} of {} Hz), ≈ {} RK4 steps over the three runs (cap {REVERSE_MAX_STEPS:.0e}); at most {} rpm for this duration ({} s)",
+                    opts.speed_rpm,
+                    sig4(f64::from(dc.model.pinion_teeth) * opts.speed_rpm / 60.0),
+                    sig4(steps),
+                    sig4(rpm_cap),
+                    sig4(opts.duration)
+                )
+            },
+        ));
     }
     let res = reverse_study(&dc.model, &opts).map_err(map_err)?;
     if res
@@ -151,17 +179,29 @@ pub fn run(args: Args) -> Result<u8, CliError> {
 }
 
 fn table(name: &str, r: &ReverseStudyResult) -> String {
+    use strutt_model::view::sig4;
     let o = &r.options;
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "case: {name}   reversal at {:.3} s: speed ±{:.3} rpm over {:.3} s, load ramp {:.3} s, {:.3} s simulated",
-        o.start, o.speed_rpm, o.speed_ramp, o.load_ramp, o.duration
+        "case: {name}   reversal at {} s: speed ±{} rpm over {} s, load ramp {} s, {} s simulated",
+        sig4(o.start),
+        sig4(o.speed_rpm),
+        sig4(o.speed_ramp),
+        sig4(o.load_ramp),
+        sig4(o.duration)
+    );
+    let _ = writeln!(s, "before the reversal: {}", r.at_rest_before.describe());
+    let _ = writeln!(
+        s,
+        "after the reversal (load reversed): {}",
+        r.at_rest_after.describe()
     );
     let _ = writeln!(
         s,
-        "required pre-load at {:.3} rpm: {:.6} N m",
-        o.speed_rpm, r.required_preload
+        "required pre-load at {} rpm: {} N m",
+        sig4(o.speed_rpm),
+        sig4(r.required_preload)
     );
     let _ = writeln!(
         s,
@@ -171,12 +211,12 @@ fn table(name: &str, r: &ReverseStudyResult) -> String {
         let e = &run.history.events;
         let _ = writeln!(
             s,
-            "  {:<46} {:>8.3}   {:>9.4}\"   {:>8.4}\"  {:>8.4}\"   {:>3} / {:<3}                 {:>3} / {:<3}",
+            "  {:<46} {:>8}   {:>9}\"   {:>8}\"  {:>8}\"   {:>3} / {:<3}                 {:>3} / {:<3}",
             run.label,
-            run.preload_torque,
-            run.lost_motion_arcsec,
-            run.elastic_windup_arcsec,
-            run.backlash_arcsec,
+            sig4(run.preload_torque),
+            sig4(run.lost_motion_arcsec),
+            sig4(run.elastic_windup_arcsec),
+            sig4(run.backlash_arcsec),
             e[0].separations.len(),
             e[1].separations.len(),
             e[0].back_flank_impacts.len(),
@@ -186,10 +226,10 @@ fn table(name: &str, r: &ReverseStudyResult) -> String {
     if r.runs.len() == 3 {
         let _ = writeln!(
             s,
-            "the pre-load buys {:.4} arcsec of lost motion against the single pinion ({:.4}\" vs {:.4}\")",
-            r.runs[2].lost_motion_arcsec - r.runs[0].lost_motion_arcsec,
-            r.runs[0].lost_motion_arcsec,
-            r.runs[2].lost_motion_arcsec
+            "the pre-load buys {} arcsec of lost motion against the single pinion ({}\" vs {}\")",
+            sig4(r.runs[2].lost_motion_arcsec - r.runs[0].lost_motion_arcsec),
+            sig4(r.runs[0].lost_motion_arcsec),
+            sig4(r.runs[2].lost_motion_arcsec)
         );
     }
     s

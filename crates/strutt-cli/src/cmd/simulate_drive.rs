@@ -1,7 +1,7 @@
 //! `strutt simulate` on a [drive] case: the nonlinear drive (one-sided contact at both
 //! meshes) at constant speed, classic RK4 with every contact change located (issue 12).
 use crate::cmd::drive::{self, DriveProvenance};
-use crate::cmd::response_drive::map_err;
+use crate::common::drive_err as map_err;
 use crate::common::{CaseArgs, CliError, to_json, write_atomic};
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -31,13 +31,23 @@ struct Summary<'a> {
 
 /// The settled check of the run: one more mesh period is integrated from the final state;
 /// the run is settled when the Poincaré drift ‖y((P+1)T) − y(PT)‖ (relative, positions and
-/// velocities scaled separately) is ≤ 1e-6. The differences of the extremes of F_A, F_B and
-/// φ_G between the two last periods are reported with it (sampled on the recorded points,
-/// which need not fall at the same phase in both periods: informative, not the test).
+/// velocities scaled separately) is ≤ [`DRIFT_TOLERANCE`] AND the orbit it sits on attracts:
+/// a copy of the final state perturbed by [`GROWTH_PERTURBATION`] of the state's scales is
+/// run [`GROWTH_PERIODS`] periods beside it, and the growth per period of their distance over
+/// the second half (the dominant Floquet multiplier's modulus, once the others have decayed)
+/// must be < 1. (A run started on an unstable periodic orbit stays on it for hundreds of
+/// periods from rounding alone: ρ = 1.0165 at 641 rpm drifted 3.6e-8 after 1000 periods and
+/// was called settled.) The differences of the extremes of F_A, F_B and φ_G between the two
+/// last periods are reported with it (sampled on the recorded points, which need not fall at
+/// the same phase in both periods: informative, not the test).
 #[derive(Serialize)]
 struct Settled {
     settled: bool,
     poincare_drift: f64,
+    /// Growth per mesh period of a perturbation of the final state (< 1: the orbit attracts).
+    perturbation_growth_per_period: f64,
+    /// Periods the perturbed copy was run.
+    perturbation_periods: usize,
     /// max over F_A, F_B (min and max) of |Δ| / max(F range, F_pre).
     force_extremes_difference_rel: f64,
     /// max over φ_G (min and max) of |Δ| / φ_G peak-to-peak.
@@ -182,62 +192,89 @@ pub fn run_drive(
         strutt_plot::save(c, &out.join(stem), w, hh)
             .map_err(|e| CliError::Io(format!("chart {stem}: {e}")))?;
     }
+    // A run that has not settled on an attracting orbit fails its check: exit 1.
+    let code = if summary.settled.settled { 0 } else { 1 };
     if json {
         print!("{}", to_json(&summary)?);
-        return Ok(0);
+        return Ok(code);
     }
+    use strutt_model::view::sig4;
     println!(
-        "case: {}   nonlinear drive (one-sided contact, backlash 2b), {:.4} rpm, {} mesh periods from the {}",
-        dc.name, rpm, periods, summary.start
+        "case: {}   nonlinear drive (one-sided contact, backlash 2b), {} rpm, {} mesh periods from the {}",
+        dc.name,
+        sig4(rpm),
+        periods,
+        summary.start
     );
     println!(
-        "RK4: step {:.4e} s ({} per mesh period), {} contact changes located",
-        h, n, hist.crossings
+        "RK4: step {} s ({} per mesh period: the fastest free vibration and the mesh excitation resolved), {} contact changes located",
+        sig4(h),
+        n,
+        hist.crossings
     );
     for (c, e) in hist.events.iter().enumerate() {
         if model.meshes[c].is_none() {
             continue;
         }
         println!(
-            "mesh {}: F in [{:.4}, {:.4}] N; working-flank contact lost {} times ({:.4} of the run), back-flank impacts {}",
+            "mesh {}: F in [{}, {}] N; working-flank contact lost {} times ({} of the run), back-flank impacts {}",
             ["A", "B"][c],
-            e.min_force,
-            e.max_force,
+            sig4(e.min_force),
+            sig4(e.max_force),
             e.separations.len(),
-            e.lost_fraction,
+            sig4(e.lost_fraction),
             e.back_flank_impacts.len()
         );
     }
     let l = &summary.last_period;
     println!(
-        "last period: F_A [{:.4}, {:.4}] N, F_B [{:.4}, {:.4}] N, position error [{:.6}, {:.6}] arcsec (peak-to-peak {:.6})",
-        l.force_a[0],
-        l.force_a[1],
-        l.force_b[0],
-        l.force_b[1],
-        l.position_error_arcsec[0],
-        l.position_error_arcsec[1],
-        l.position_error_ptp_arcsec
+        "last period: F_A [{}, {}] N, F_B [{}, {}] N, position error [{}, {}] arcsec (peak-to-peak {})",
+        sig4(l.force_a[0]),
+        sig4(l.force_a[1]),
+        sig4(l.force_b[0]),
+        sig4(l.force_b[1]),
+        sig4(l.position_error_arcsec[0]),
+        sig4(l.position_error_arcsec[1]),
+        sig4(l.position_error_ptp_arcsec)
     );
     let st = &summary.settled;
     if st.settled {
         println!(
-            "settled: yes (Poincaré drift over one more period {:.2e} ≤ 1e-6; last two periods' sampled extremes differ by {:.2e} (forces), {:.2e} (position))",
+            "settled: yes (Poincaré drift over one more period {:.2e} ≤ {DRIFT_TOLERANCE:.0e}; a perturbed copy contracts ×{} per period (≈ ρ) over {} periods; last two periods' sampled extremes differ by {:.2e} (forces), {:.2e} (position))",
             st.poincare_drift,
+            sig4(st.perturbation_growth_per_period),
+            st.perturbation_periods,
             st.force_extremes_difference_rel,
             st.position_extremes_difference_rel
         );
+    } else if st.poincare_drift <= DRIFT_TOLERANCE {
+        eprintln!(
+            "error: check failed: NOT settled: the run sits on an UNSTABLE periodic orbit (Poincaré drift {:.2e}, but a perturbation of {GROWTH_PERTURBATION:.0e} grows ×{} per period (≈ ρ) over {} periods: the drive leaves this orbit; see `strutt floquet` and `strutt simulate --from-rest`)",
+            st.poincare_drift,
+            sig4(st.perturbation_growth_per_period),
+            st.perturbation_periods
+        );
     } else {
-        println!(
-            "WARNING: not settled after {periods} periods: Poincaré drift over one more period {:.2e} (> 1e-6), last two periods' extremes differ by {:.2e} of the force range and {:.2e} of the position peak-to-peak; raise --periods (or the motion is not periodic with the mesh period: see `strutt floquet`)",
+        eprintln!(
+            "error: check failed: NOT settled after {periods} periods: Poincaré drift over one more period {:.2e} (> {DRIFT_TOLERANCE:.0e}), last two periods' extremes differ by {:.2e} of the force range and {:.2e} of the position peak-to-peak; raise --periods (or the motion is not periodic with the mesh period: see `strutt floquet`)",
             st.poincare_drift,
             st.force_extremes_difference_rel,
             st.position_extremes_difference_rel
         );
     }
     println!("wrote {}", out.display());
-    Ok(0)
+    Ok(code)
 }
+
+/// Largest relative Poincaré drift over one period of a settled run.
+const DRIFT_TOLERANCE: f64 = 1e-6;
+/// Periods a perturbed copy of the final state is run (the growth is measured over the
+/// second half, when the faster-decaying components are gone: 0.94⁶⁴ ≈ 0.02 for the second
+/// multiplier of the 641 rpm case).
+const GROWTH_PERIODS: usize = 128;
+/// Size of that perturbation relative to the state's scales: far above rounding (1e-16), far
+/// below any contact change the orbit could make.
+const GROWTH_PERTURBATION: f64 = 1e-7;
 
 /// See [`Settled`].
 #[allow(clippy::too_many_arguments)]
@@ -261,9 +298,42 @@ fn settled_check(
         .map(|v| v.abs())
         .fold(0.0, f64::max)
         .max(q * we);
+    let scale = |i: usize| if i < 3 { q } else { v }.max(f64::MIN_POSITIVE);
     let drift = (0..6)
-        .map(|i| (y2[i] - y1[i]).abs() / if i < 3 { q } else { v }.max(f64::MIN_POSITIVE))
+        .map(|i| (y2[i] - y1[i]).abs() / scale(i))
         .fold(0.0, f64::max);
+    // The perturbed copy, renormalised to the distance δ₀ at the start of every period (so
+    // that it neither reaches rounding nor leaves the linear range): growth per period
+    // g_k = d_k / δ₀, its geometric mean over the second half of the periods.
+    const PATTERN: [f64; 6] = [1.0, -0.7, 0.3, 0.9, -0.5, 0.2];
+    let dist = |a: &[f64; 6], b: &[f64; 6]| {
+        (0..6)
+            .map(|i| (a[i] - b[i]).abs() / scale(i))
+            .fold(0.0, f64::max)
+    };
+    let mut a = y1;
+    let mut b = y1;
+    for i in 0..6 {
+        b[i] += GROWTH_PERTURBATION * PATTERN[i] * scale(i);
+    }
+    let d0 = dist(&a, &b);
+    let t0 = periods as f64 * t_per;
+    let mut ln_sum = 0.0;
+    for k in 0..GROWTH_PERIODS {
+        let tk = t0 + k as f64 * t_per;
+        a = run(sys, tk, a, h, n, n).final_state;
+        b = run(sys, tk, b, h, n, n).final_state;
+        let d = dist(&a, &b);
+        if k >= GROWTH_PERIODS / 2 {
+            ln_sum += (d / d0).ln();
+        }
+        // b ← a + (b − a) δ₀ / d.
+        let f = d0 / d.max(f64::MIN_POSITIVE);
+        for i in 0..6 {
+            b[i] = a[i] + (b[i] - a[i]) * f;
+        }
+    }
+    let growth = (ln_sum / (GROWTH_PERIODS - GROWTH_PERIODS / 2) as f64).exp();
     let mut fa = [f64::INFINITY, f64::NEG_INFINITY];
     let mut fb = fa;
     let mut pe = fa;
@@ -293,8 +363,10 @@ fn settled_check(
         .max((pe[1] - lp.position_error_arcsec[1]).abs())
         / pscale;
     Settled {
-        settled: drift <= 1e-6,
+        settled: drift <= DRIFT_TOLERANCE && growth < 1.0,
         poincare_drift: drift,
+        perturbation_growth_per_period: growth,
+        perturbation_periods: GROWTH_PERIODS,
         force_extremes_difference_rel: df,
         position_extremes_difference_rel: dp,
     }

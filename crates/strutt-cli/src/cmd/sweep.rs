@@ -376,23 +376,34 @@ pub fn run(args: Args) -> Result<u8, CliError> {
             || args.steps_per_period.is_some()
         {
             return Err(CliError::Input(
-                "a [drive] case sweeps pinion speed: use --rpm-min/--rpm-max/--points, --transient-periods, --record-periods (edit [drive] for the model)".into(),
+                "a [drive] case sweeps pinion speed: use --rpm MIN:MAX:N (or --rpm-min/--rpm-max/--points), --transient-periods, --record-periods (edit [drive] for the model)".into(),
             ));
         }
         let range = dc.file.margin.as_ref().and_then(|m| m.rpm_range);
-        let (a, b) = match (args.rpm_min, args.rpm_max, range) {
-            (Some(a), Some(b), _) => (a, b),
-            (a, b, Some([ra, rb])) => (a.unwrap_or(ra), b.unwrap_or(rb)),
+        // --rpm MIN:MAX:N is the speed grid as on a single mesh with gear data (it was
+        // ignored here: "200 speeds 5–160 rpm" for --rpm 300:320:3).
+        if let Some(ax) = args.rpm
+            && (args.rpm_min.is_some() || args.rpm_max.is_some())
+        {
+            return Err(CliError::Input(format!(
+                "`--rpm` {}:{}:{} and `--rpm-min` / `--rpm-max` both give the speed range: give one of them",
+                ax.min, ax.max, ax.n
+            )));
+        }
+        let (a, b, n) = match (args.rpm, args.rpm_min, args.rpm_max, range) {
+            (Some(ax), ..) => (ax.min, ax.max, ax.n),
+            (None, Some(a), Some(b), _) => (a, b, args.points),
+            (None, a, b, Some([ra, rb])) => (a.unwrap_or(ra), b.unwrap_or(rb), args.points),
             _ => {
                 return Err(CliError::Input(
-                    "missing `--rpm-min` / `--rpm-max` (or [margin] rpm_range in the case)".into(),
+                    "missing `--rpm MIN:MAX:N` or `--rpm-min` / `--rpm-max` (or [margin] rpm_range in the case)".into(),
                 ));
             }
         };
         return crate::cmd::sweep_drive::run(
             dc,
             args.params.case.clone().unwrap_or_default(),
-            (a, b, args.points),
+            (a, b, n),
             args.transient_periods,
             args.record_periods,
             args.out.clone(),
@@ -428,7 +439,8 @@ pub fn run(args: Args) -> Result<u8, CliError> {
     opts.validate()
         .map_err(|e| CliError::Input(crate::common::flag_message(&e.to_string())))?;
     let pb = crate::common::progress(1, "sweeping up and down");
-    let res = sweep(&case.params, &opts).map_err(|e| CliError::Input(e.to_string()))?;
+    let res = sweep(&case.params, &opts)
+        .map_err(|e| CliError::Input(crate::common::flag_message(&e.to_string())))?;
     pb.finish_and_clear();
     let hb = if args.no_hb {
         None

@@ -3,7 +3,7 @@
 //! piecewise-linearisation monodromy, folds, stability) and the up/down RK4 sweeps as the
 //! independent cross-check (their jumps must lie within one speed step of a fold).
 use crate::cmd::drive::DriveProvenance;
-use crate::cmd::response_drive::map_err;
+use crate::common::drive_err as map_err;
 use crate::common::{CliError, to_json, write_atomic};
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -406,7 +406,8 @@ fn print_branches(branches: &[DriveBranch]) {
                 br.rpm_window[0]
             },
             br.points.len(),
-            br.outcome,
+            br.outcome
+                .describe(|r| format!("{} rpm", strutt_model::view::sig4(r))),
             br.newton_iterations,
             br.reseats,
             format_steps(&br.band_steps),
