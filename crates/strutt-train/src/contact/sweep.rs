@@ -316,6 +316,9 @@ pub struct ArcBranch {
     pub stop: Option<String>,
 }
 
+/// P(y), Φ and ∂P/∂rpm.
+type MapJacobian = (Vec<f64>, Vec<f64>, Vec<f64>);
+
 /// P(y) and its Jacobian (Φ, ∂P/∂rpm) at `rpm`.
 fn map_and_jacobian(
     train: &GearTrain,
@@ -323,7 +326,7 @@ fn map_and_jacobian(
     preload: f64,
     y: &[f64],
     opts: &ContactOptions,
-) -> Result<(Vec<f64>, Vec<f64>, Vec<f64>), ContactError> {
+) -> Result<MapJacobian, ContactError> {
     use super::flow::WalkMode;
     let mut model = ContactModel::new(train, rpm, preload, opts)?;
     let w = model.walk(y, &WalkMode::Events, true, false)?;
