@@ -25,6 +25,7 @@ pub mod reverse;
 pub mod simulate;
 pub mod simulate_drive;
 pub mod study;
+pub mod study_train;
 pub mod sweep;
 pub mod sweep_drive;
 pub mod train;

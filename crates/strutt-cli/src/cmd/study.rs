@@ -26,17 +26,29 @@ Variables (NAME in --vary NAME=MIN:MAX:N):
   tip_relief_length_mm  length of every tip relief of the case
   crowning_um           the pinion's lead crowning C_β (µm)
 
-Not in this study (yet): the dynamic factor, the tongues' stability headroom and the drive's
-required pre-load against the variable.
+On a [train] case whose meshes have a [train.mesh.design] table (the [mesh] keys without
+teeth, module, pressure angle and load), every point also builds the train with each
+designed mesh computed at its own static load (fixed point with the statics; the shape and
+the equivalent STE e = δ_W − W/k of the mesh linearised there) and gives, against the
+variable: the dynamic factor K_v = max F / static F of the loaded mesh at train.speed_rpm
+(periodic forced response), the stability headroom min (1 − ρ) over --speeds speeds of
+[margin] rpm_range (Floquet spectral radius ρ; the operating speed alone without a range),
+the number of unstable speeds, and with a [train.preload] pattern the largest required
+pre-load over the same speeds. The load variables do not apply there (a train mesh's load
+is its static force).
 
 Writes into --out (default reports/out/<case>/study):
   study.json, study.csv (one row per point), study_kappa.svg/.png, study_te.svg/.png
+  ([mesh] case); study_kappa, study_dynamics and (with a pre-load) study_preload charts
+  ([train] case)
 
 Examples:
   strutt study reports/cases/spur_mesh.toml --vary tip_relief_um=0:40:21
-  strutt study reports/cases/helical_mesh.toml --vary helix_angle_deg=0:30:31";
+  strutt study reports/cases/helical_mesh.toml --vary helix_angle_deg=0:30:31
+  strutt study reports/cases/spur_design_train.toml --vary tip_relief_um=0:40:21";
 
-/// Mesh excitation (κ harmonics, TE peak-to-peak) against one design variable.
+/// Mesh excitation (κ harmonics, TE peak-to-peak) against one design variable; on a [train]
+/// case with designed meshes also K_v, the stability headroom and the required pre-load.
 #[derive(Debug, clap::Args)]
 #[command(after_long_help = LONG_HELP)]
 pub struct Args {
@@ -54,6 +66,23 @@ pub struct Args {
     /// Print study.json on stdout instead of the table.
     #[arg(long)]
     json: bool,
+    /// [train] cases: speeds of the stability and pre-load grid over [margin] rpm_range.
+    #[arg(long, default_value_t = strutt_study::design::DEFAULT_SPEEDS)]
+    speeds: usize,
+}
+
+/// Whether the case file holds a `[train]` table (else it is a `[mesh]` case).
+fn train_case(path: &Path) -> Result<Option<strutt_model::case::CaseFile>, CliError> {
+    let text = strutt_model::case::read_capped(path)?;
+    let table: toml::Table = toml::from_str(&text).map_err(|e| {
+        CliError::Input(format!("{}: {}", path.display(), e.to_string().trim_end()))
+    })?;
+    if !table.contains_key("train") {
+        return Ok(None);
+    }
+    strutt_model::case::CaseFile::from_toml(&text)
+        .map(Some)
+        .map_err(|e| CliError::Input(format!("{}: {e}", path.display())))
 }
 
 #[derive(Serialize)]
@@ -182,6 +211,20 @@ fn charts(var: Variable, pts: &[StudyPoint], case: &str) -> Vec<(Chart, &'static
 /// Run.
 pub fn run(args: Args) -> Result<u8, CliError> {
     let (var, axis) = parse_vary(&args.vary)?;
+    if let Some(file) = train_case(&args.case)? {
+        return crate::cmd::study_train::run(
+            &args.case,
+            file,
+            var,
+            &axis,
+            crate::cmd::study_train::Options {
+                speeds: args.speeds,
+                out: args.out,
+                no_plots: args.no_plots,
+                json: args.json,
+            },
+        );
+    }
     let (name, _, base) = mesh::load(&args.case)?;
     let values = axis.values();
     let pts = strutt_mesh::study(&base.input, var, &values, "--vary").map_err(|e| match e {

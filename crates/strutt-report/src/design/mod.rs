@@ -4,6 +4,7 @@
 //! whose every number is read from [`Results`].
 
 mod charts;
+pub mod mesh_advice;
 pub mod results;
 pub mod text;
 
@@ -326,6 +327,15 @@ pub fn build(case: &Case, progress: &dyn Fn(&str)) -> Result<Report, ReportError
     progress("cross-check");
     let crosscheck = crosscheck_section(case, &mut missing);
     let campbell = campbell_section(case, &range);
+    let mesh_advice = match &case.file.mesh {
+        Some(v) => {
+            progress("mesh advice (slice model)");
+            let input: strutt_mesh::MeshInput = serde_json::from_value(v.clone())
+                .map_err(|e| ReportError::Input(format!("invalid [mesh] table: {e}")))?;
+            Some(mesh_advice::mesh_advice(&input)?)
+        }
+        None => None,
+    };
     let mut results = Results {
         tool: "strutt",
         version: strutt_model::VERSION,
@@ -346,6 +356,7 @@ pub fn build(case: &Case, progress: &dyn Fn(&str)) -> Result<Report, ReportError
         findings: vec![],
         missing,
         campbell,
+        mesh_advice,
     };
     results.findings = text::findings(&results);
 
@@ -369,6 +380,10 @@ pub fn build(case: &Case, progress: &dyn Fn(&str)) -> Result<Report, ReportError
         ));
     }
     let mut doc = text::document(&results, &figures);
+    if let Some(a) = &results.mesh_advice {
+        mesh_advice::append(&mut doc, a);
+        figures.extend(mesh_advice::charts(a, &case.name));
+    }
     charts::insert_operating_map(&mut doc, case, &range, &figures)?;
     let data_tables = range_table(&results).into_iter().collect();
     Ok(Report {

@@ -51,6 +51,9 @@ pub struct Results {
     /// Campbell diagram over the operating range (cases with gear data).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub campbell: Option<CampbellSection>,
+    /// Mesh advice: spur vs helical, with and without relief (cases with a `[mesh]` design).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mesh_advice: Option<super::mesh_advice::MeshAdvice>,
     /// What could not be computed, and why.
     pub missing: Vec<String>,
 }
