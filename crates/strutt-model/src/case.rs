@@ -155,13 +155,13 @@ impl Case {
     pub fn from_file(file: CaseFile, default_name: &str) -> Result<Case, ModelError> {
         if file.train.is_some() {
             return Err(ModelError::Missing {
-                field: "gear / model".into(),
-                hint: "this is a [train] case (a gear train); this command analyses a single mesh — the commands that take a [train] case are modes, campbell, floquet, map and preload".into(),
+                field: "[model] or [gear] table".into(),
+                hint: "this is a [train] case (a gear train); this command analyses a single mesh — the commands that take a [train] case are modes, floquet, response, map and preload".into(),
             });
         }
         if file.drive.is_some() {
             return Err(ModelError::Missing {
-                field: "gear / model".into(),
+                field: "[model] or [gear] table".into(),
                 hint: "this is a [drive] case (whole drive); this command analyses a single mesh — the commands that take a [drive] case are modes, floquet, map, response, frc, preload, margin, simulate, sweep, reverse and report".into(),
             });
         }
