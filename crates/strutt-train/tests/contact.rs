@@ -781,4 +781,25 @@ fn sweep_whole_range_timing() {
             br.stop
         );
     }
+    let t0 = std::time::Instant::now();
+    let arc = strutt_train::contact::continue_arclength(
+        &train,
+        p,
+        20.0,
+        1000.0,
+        None,
+        &ContactOptions::default(),
+        &ShootingOptions::default(),
+        &strutt_train::contact::ArcOptions::default(),
+    )
+    .unwrap();
+    let last = arc.points.last().unwrap();
+    eprintln!(
+        "arclength 20→1000: {:?}, {} points, last {:.2} rpm, folds {:?}, stop {:?}",
+        t0.elapsed(),
+        arc.points.len(),
+        last.rpm,
+        arc.folds.iter().map(|f| f.rpm).collect::<Vec<_>>(),
+        arc.stop
+    );
 }
