@@ -74,6 +74,8 @@ pub struct MeshAdvice {
     pub variants: Vec<AdviceVariant>,
     /// Whether the relief of the "with relief" variants is the case's own (else sized).
     pub relief_from_case: bool,
+    /// How the helical variant's β was chosen.
+    pub helix_rule: String,
 }
 
 fn solve(input: &MeshInput) -> Result<MeshResult, ReportError> {
@@ -119,15 +121,28 @@ fn variant(label: &str, input: &MeshInput) -> Result<AdviceVariant, ReportError>
 pub fn mesh_advice(input: &MeshInput) -> Result<MeshAdvice, ReportError> {
     let base = Mesh::new(input, "mesh")?;
     let w = base.load_n;
-    let helix = if input.helix_angle_deg > 0.0 {
-        input.helix_angle_deg
+    let (helix, helix_rule) = if input.helix_angle_deg > 0.0 {
+        (input.helix_angle_deg, "the case's".to_string())
     } else {
         // ε_β = b sin β / (π m_n) = 1.
         let s = std::f64::consts::PI * input.module_mm / input.face_width_mm;
         if s < MAX_ADVICE_HELIX_DEG.to_radians().sin() {
-            s.asin().to_degrees()
+            (
+                s.asin().to_degrees(),
+                "ε_β = 1, the face overlap that keeps the contact-line length constant".into(),
+            )
         } else {
-            FALLBACK_HELIX_DEG
+            let need = if s < 1.0 {
+                format!("{}°", sig4(s.asin().to_degrees()))
+            } else {
+                "more than 90°".into()
+            };
+            (
+                FALLBACK_HELIX_DEG,
+                format!(
+                    "ε_β = 1 would need β = {need} at this face width, beyond {MAX_ADVICE_HELIX_DEG}°: a common {FALLBACK_HELIX_DEG}° instead"
+                ),
+            )
         }
     };
     let relief_from_case = [&input.pinion, &input.gear]
@@ -163,6 +178,7 @@ pub fn mesh_advice(input: &MeshInput) -> Result<MeshAdvice, ReportError> {
         load_n: w,
         variants: out,
         relief_from_case,
+        helix_rule,
     })
 }
 
@@ -178,11 +194,7 @@ pub fn append(doc: &mut Doc, a: &MeshAdvice) {
         "The article's advice on the mesh excitation, evaluated for this case's gear pair with the slice model (thin slices across the face, ISO 6336-1 c′ shaped along the path of contact, exact load sharing) at its load W = {} N along the line of action. Spur: β = 0; helical: β = {}° ({}); without relief: tip and root reliefs removed; with relief: {}.",
         sig4(a.load_n),
         sig4(a.variants[3].helix_angle_deg),
-        if a.variants[0].helix_angle_deg > 0.0 {
-            "the case's"
-        } else {
-            "ε_β = 1, the face overlap that keeps the contact-line length constant"
-        },
+        a.helix_rule,
         if a.relief_from_case {
             "the case's own reliefs".to_string()
         } else {
@@ -251,10 +263,11 @@ pub fn append(doc: &mut Doc, a: &MeshAdvice) {
             sig4(sn.te_pp_um),
             sig4(hn.te_pp_um),
             pct(sn.te_pp_um, hn.te_pp_um),
-            if hn.te_pp_um < sn.te_pp_um {
-                "The advice holds for this pair: more overlapping contact, a smaller excitation."
-            } else {
-                "The advice does not hold for this pair at this load: the helical variant excites no less."
+            match (hn.te_pp_um < sn.te_pp_um, hn.kappa[0] < sn.kappa[0]) {
+                (true, true) => "The advice holds for this pair: more overlapping contact, a smaller TE and a smaller first stiffness harmonic (the primary tongue narrows).",
+                (true, false) => "The advice holds for the TE only: the first stiffness harmonic κ_1, which sets the width of the primary tongue, does not fall at this overlap (a non-integer ε_β leaves a variation).",
+                (false, true) => "The advice holds for κ_1 but not for the TE at this load.",
+                (false, false) => "The advice does not hold for this pair at this load: the helical variant excites no less.",
             }
         ),
         format!(
