@@ -116,7 +116,9 @@ impl Params {
             return Err(ModelError::range(
                 format!("{prefix}omega"),
                 self.omega,
-                format!("≥ {MIN_OMEGA} (MIN_OMEGA: the work per period grows like 1/Ω)"),
+                format!(
+                    "≥ {MIN_OMEGA} (the lowest Ω strutt analyses: the work per period grows like 1/Ω)"
+                ),
             ));
         }
         check::finite(&format!("{prefix}fbar"), self.fbar)?;

@@ -1143,21 +1143,30 @@ pub fn run_checks(params: &Params, opts: &CheckOptions) -> Result<CheckReport, C
         return Err(CheckError::Invalid {
             field: "orbit_omega",
             value: strutt_model::fmt_value(orbit_omega),
-            allowed: format!("finite and ≥ {} (MIN_OMEGA)", strutt_model::MIN_OMEGA),
+            allowed: format!(
+                "finite and ≥ {} (the lowest Ω strutt analyses)",
+                strutt_model::MIN_OMEGA
+            ),
         });
     }
     if let Some(w) = omegas.iter().find(|w| **w < strutt_model::MIN_OMEGA) {
         return Err(CheckError::Invalid {
             field: "floquet_omegas",
             value: strutt_model::fmt_value(*w),
-            allowed: format!("≥ {} (MIN_OMEGA)", strutt_model::MIN_OMEGA),
+            allowed: format!(
+                "≥ {} (the lowest Ω strutt analyses)",
+                strutt_model::MIN_OMEGA
+            ),
         });
     }
     if window.0 < strutt_model::MIN_OMEGA {
         return Err(CheckError::Invalid {
             field: "window",
             value: format!("{window:?}"),
-            allowed: format!("MIN ≥ {} (MIN_OMEGA)", strutt_model::MIN_OMEGA),
+            allowed: format!(
+                "MIN ≥ {} (the lowest Ω strutt analyses)",
+                strutt_model::MIN_OMEGA
+            ),
         });
     }
     if opts.sweep_points > MAX_SWEEP_POINTS {

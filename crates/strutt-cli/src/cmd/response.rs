@@ -269,19 +269,21 @@ fn table(name: &str, p: &strutt_model::Params, r: &PeriodicResponse) -> String {
             strutt_hb::SolverMethod::HarmonicBalance => "harmonic balance",
         }
     );
-    let _ = writeln!(s, "  mean            {:>14.8}", r.mean);
-    let _ = writeln!(s, "  min / max       {:>14.8} / {:.8}", r.min, r.max);
+    let _ = writeln!(s, "  mean            {:>10}", sig4(r.mean));
+    let _ = writeln!(s, "  min / max       {:>10} / {}", sig4(r.min), sig4(r.max));
     let _ = writeln!(
         s,
-        "  peak-to-peak    {:>14.8}   (amplitude {:.8})",
-        r.peak_to_peak, r.amplitude
+        "  peak-to-peak    {:>10}   (amplitude {})",
+        sig4(r.peak_to_peak),
+        sig4(r.amplitude)
     );
     let _ = writeln!(
         s,
-        "  x' min / max    {:>14.8} / {:.8}   (x' = dx/dτ)",
-        r.velocity_min, r.velocity_max
+        "  x' min / max    {:>10} / {}   (x' = dx/dτ)",
+        sig4(r.velocity_min),
+        sig4(r.velocity_max)
     );
-    let _ = writeln!(s, "  RMS about mean  {:>14.8}", r.rms);
+    let _ = writeln!(s, "  RMS about mean  {:>10}", sig4(r.rms));
     let contact = match r.contact {
         strutt_hb::ContactState::NoImpact => "no impact (teeth always in contact)",
         strutt_hb::ContactState::SingleSided => "single-sided impact (tooth separation)",
@@ -290,8 +292,9 @@ fn table(name: &str, p: &strutt_model::Params, r: &PeriodicResponse) -> String {
     let _ = writeln!(s, "  contact         {contact}");
     let _ = writeln!(
         s,
-        "  separated       {:.4} of the period   back contact {:.4}",
-        r.separated_fraction, r.back_contact_fraction
+        "  separated       {} of the period   back contact {}",
+        sig4(r.separated_fraction),
+        sig4(r.back_contact_fraction)
     );
     let _ = writeln!(s, "  harmonics (amplitude, phase rad):");
     for h in r.harmonic_amplitudes.iter().take(8) {
@@ -311,17 +314,17 @@ fn table(name: &str, p: &strutt_model::Params, r: &PeriodicResponse) -> String {
     let st = &r.stability;
     let _ = writeln!(
         s,
-        "stability (Floquet, linearised about the orbit): {}   ρ = {:.8}",
+        "stability (Floquet, linearised about the orbit): {}   ρ = {} (full precision in --json)",
         match st.verdict {
             strutt_floquet::Verdict::Stable => "STABLE",
             strutt_floquet::Verdict::Marginal =>
                 "MARGINAL (ρ within its error estimate of 1: neutrally stable)",
             strutt_floquet::Verdict::Unstable => "UNSTABLE",
         },
-        st.spectral_radius
+        sig4(st.spectral_radius)
     );
     for m in &st.multipliers {
-        let _ = writeln!(s, "  μ = {:+.8} {:+.8}i", m.re, m.im);
+        let _ = writeln!(s, "  μ = {} {:+.3e}i", sig4(m.re), m.im);
     }
     if st.verdict == strutt_floquet::Verdict::Unstable {
         let _ = writeln!(
