@@ -173,3 +173,60 @@ fn preload_train_reports_the_empty_band() {
         }
     }
 }
+
+/// `strutt campbell` on gear trains: the resonances in the range are the `modes` study's
+/// (the same speeds bit for bit: one computation), ranked strongest first, with the chart.
+#[test]
+fn campbell_on_every_train_is_the_modes_study_in_the_range() {
+    for case in ["robot_joint.toml", "azimuth_4pinion.toml", "two_stage.toml"] {
+        let path = format!("{}/../../reports/cases/{case}", env!("CARGO_MANIFEST_DIR"));
+        let dir =
+            std::env::temp_dir().join(format!("strutt-campbell-{}-{case}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_strutt"))
+            .args(["campbell", &path, "--json", "--out", dir.to_str().unwrap()])
+            .output()
+            .unwrap();
+        assert_eq!(
+            out.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let c: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        let m = std::process::Command::new(env!("CARGO_BIN_EXE_strutt"))
+            .args(["modes", &path, "--json", "--orders", "8"])
+            .output()
+            .unwrap();
+        let m: serde_json::Value = serde_json::from_slice(&m.stdout).unwrap();
+        let [lo, hi] = [0, 1].map(|i| c["rpm_range"][i].as_f64().unwrap());
+        for kind in ["forced", "parametric"] {
+            let want: Vec<&serde_json::Value> = m[kind]
+                .as_array()
+                .unwrap()
+                .iter()
+                .filter(|r| r["in_range"] == true)
+                .collect();
+            let got: Vec<&serde_json::Value> = c[kind].as_array().unwrap().iter().collect();
+            assert_eq!(got, want, "{case} {kind}");
+            for r in &got {
+                let rpm = r["rpm"].as_f64().unwrap();
+                assert!((lo..=hi).contains(&rpm), "{case}: {rpm}");
+            }
+            let s: Vec<f64> = got
+                .iter()
+                .map(|r| r["strength"].as_f64().unwrap())
+                .collect();
+            assert!(s.windows(2).all(|w| w[0] >= w[1]), "{case} {kind}: ranked");
+        }
+        assert!(!c["forced"].as_array().unwrap().is_empty(), "{case}");
+        for f in [
+            "campbell.json",
+            "campbell.csv",
+            "campbell.svg",
+            "campbell.png",
+        ] {
+            assert!(dir.join(f).exists(), "{case}: {f}");
+        }
+    }
+}

@@ -528,7 +528,14 @@ pub fn map_rows(job: &MapJob, range: std::ops::Range<usize>) -> Result<Vec<MapRo
     }
     let base = FloquetSystem::new(train).map_err(|e| floquet_error(e, "--rpm"))?;
     let refine = job.refine;
-    range
+    // Each row is computed from its source row: itself, or on a symmetric drive its mirror
+    // γ ↔ 1 − γ (the same multipliers, docs/theory.md §5.2), whichever comes first on the
+    // axis — the same in a shard as in one run, so shards merge to the same bytes.
+    let source: Vec<usize> = range.clone().map(|iy| mirror_source(job, iy)).collect();
+    let mut sources: Vec<usize> = source.clone();
+    sources.sort_unstable();
+    sources.dedup();
+    let computed: Vec<MapRow> = sources
         .into_par_iter()
         .map_init(FloquetWorkspace::default, |ws, iy| {
             let v = job.values[iy];
@@ -592,7 +599,61 @@ pub fn map_rows(job: &MapJob, range: std::ops::Range<usize>) -> Result<Vec<MapRo
                 boundaries: bounds,
             })
         })
-        .collect()
+        .collect::<Result<_, StudyError>>()?;
+    Ok(range
+        .zip(source)
+        .map(|(iy, src)| {
+            let mut row = computed
+                .iter()
+                .find(|r| r.index == src)
+                .expect("every source computed")
+                .clone();
+            if src != iy {
+                row.index = iy;
+                for b in &mut row.boundaries {
+                    b.value = job.values[iy];
+                }
+            }
+            row
+        })
+        .collect())
+}
+
+/// Largest |γ_j − (1 − γ_i)| for two rows to be mirrors.
+const MIRROR_TOLERANCE: f64 = 1e-12;
+
+/// The row whose computation gives row `iy`: on a mesh-phase map of a symmetric two-mesh
+/// drive (equal pinions, equal springs, equal meshes, both closed at rest), the first row
+/// whose γ is 1 − γ_iy when it comes before `iy`; else `iy` itself.
+fn mirror_source(job: &MapJob, iy: usize) -> usize {
+    let t = &job.train;
+    let MapParameter::MeshPhase { mesh } = &job.parameter else {
+        return iy;
+    };
+    let symmetric = job.form == crate::case::CaseForm::Drive
+        && t.meshes.len() == 2
+        && t.bodies.len() == 3
+        && t.springs.len() == 2
+        && t.mesh_index(mesh) == Some(1)
+        && t.meshes[0].phase == 0.0
+        && t.bodies[0].inertia == t.bodies[1].inertia
+        && t.springs[0].stiffness == t.springs[1].stiffness
+        && t.springs[0].damping == t.springs[1].damping
+        && t.meshes[0].stiffness_mean == t.meshes[1].stiffness_mean
+        && t.meshes[0].shape == t.meshes[1].shape
+        && t.meshes[0].damping == t.meshes[1].damping
+        && t.meshes[0].r_p == t.meshes[1].r_p
+        && t.meshes[0].r_g == t.meshes[1].r_g
+        && strutt_model::train::statics::statics(t, t.preload_magnitude())
+            .is_ok_and(|st| st.engaged().iter().all(|e| *e));
+    if !symmetric {
+        return iy;
+    }
+    let want = 1.0 - job.values[iy];
+    job.values[..iy]
+        .iter()
+        .position(|g| (g - want).abs() <= MIRROR_TOLERANCE)
+        .unwrap_or(iy)
 }
 
 /// The map from all its rows (in row order, each once).

@@ -151,13 +151,26 @@ fn the_map_study_is_the_assembled_job() {
     )
     .unwrap();
     assert_eq!(m, assemble(&job, map_rows(&job, 0..7).unwrap()));
-    // The rows of γ and 1 − γ agree (symmetric drive: ρ(γ) = ρ(1 − γ), a similarity and a
-    // shift of the period's start; 1e-11 relative: both are exact evaluations to 1e-10).
-    for (i, j) in [(1, 6), (2, 5), (3, 4)] {
-        for (a, b) in m.spectral_radius[i].iter().zip(&m.spectral_radius[j]) {
+    // Mirror rows: on the symmetric drive row 1 − γ is copied from row γ. Against a direct
+    // computation of every row (the same job as a [train]-form study, where no mirror is
+    // assumed): ρ(γ) = ρ(1 − γ) to 1e-11 relative (a similarity and a shift of the period's
+    // start; both sides are 1e-10 evaluations), the source rows bit for bit.
+    let mut direct = job.clone();
+    direct.form = strutt_study::CaseForm::Train;
+    let d = assemble(&direct, map_rows(&direct, 0..7).unwrap());
+    assert_eq!(m.spectral_radius[..4], d.spectral_radius[..4]);
+    let mut mirrored = 0;
+    for i in 4..7 {
+        for (a, b) in m.spectral_radius[i].iter().zip(&d.spectral_radius[i]) {
             assert!((a / b - 1.0).abs() < 1e-11, "{a} {b}");
+            mirrored += usize::from(a != b);
         }
     }
+    assert!(
+        mirrored > 0,
+        "rows 4..7 come from their mirrors, not recomputed"
+    );
+    assert_eq!(m.boundaries.len(), d.boundaries.len());
     // Boundaries enter the 128 Hz bull-gear mode's primary tongue (mode 0, order 1).
     for b in &m.boundaries {
         let t = b.tongue.as_ref().expect("labelled");

@@ -44,12 +44,13 @@ Examples:
 #[derive(Debug, clap::Args)]
 #[command(after_long_help = LONG_HELP)]
 pub struct Args {
-    /// Case file with a [gear] table.
+    /// Case file with a [gear] table, or a gear train ([train] or [drive]).
     case: PathBuf,
     /// Pinion-speed range MIN:MAX:N in rpm (N: speeds sampled in campbell_lines.csv).
     #[arg(long, value_name = "MIN:MAX:N", value_parser = Axis::parse)]
     rpm: Option<Axis>,
-    /// Mesh orders j = 1..=J (default: every order with a crossing in the range).
+    /// Mesh orders j = 1..=J (default: every order with a crossing in the range; a gear
+    /// train: forced and parametric orders ≤ J, default 8, every mesh).
     #[arg(long, value_name = "J")]
     orders: Option<usize>,
     /// Parametric orders n = 1..=N (default: every order with a crossing in the range).
@@ -262,6 +263,21 @@ pub fn crossings_table(
 
 /// Run.
 pub fn run(args: Args) -> Result<u8, CliError> {
+    if crate::cmd::train::is_train_case(Some(&args.case)) {
+        if args.parametric.is_some() {
+            return Err(CliError::Input(
+                "`--parametric` applies to a single-mesh case; on a gear train `--orders N` ranks forced and parametric resonances up to order N".into(),
+            ));
+        }
+        return crate::cmd::campbell_train::run(
+            &args.case,
+            args.rpm,
+            args.orders,
+            args.out.clone(),
+            args.no_plots,
+            args.json,
+        );
+    }
     let ca = crate::common::CaseArgs::file_only(args.case.clone());
     let case = ca.resolve_range()?;
     if case.conversion.is_none() {

@@ -1,6 +1,7 @@
 //! One module per subcommand: typed arguments → library calls → printed/written results.
 pub mod bifurcation;
 pub mod campbell;
+pub mod campbell_train;
 pub mod check;
 pub mod drive;
 pub mod floquet;
