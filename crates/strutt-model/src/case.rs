@@ -165,6 +165,12 @@ impl Case {
                 hint: "this is a [drive] case (whole drive); this command analyses a single mesh — the commands that take a [drive] case are modes, floquet, map, response, frc, preload, margin, simulate, sweep, reverse and report".into(),
             });
         }
+        if file.mesh.is_some() && file.gear.is_none() && file.model.is_none() {
+            return Err(ModelError::Missing {
+                field: "gear / model".into(),
+                hint: "this is a [mesh] case (a tooth design alone); the commands that take it are mesh and study — give it [gear]/[model] for the single-mesh analyses, or make it a [train.mesh.design]".into(),
+            });
+        }
         let model = file.model.clone().unwrap_or_default();
         let conversion = match &file.gear {
             Some(g) => {
