@@ -443,7 +443,7 @@ impl MapJob {
             parameter,
             rpm: rpm.to_vec(),
             values: values.to_vec(),
-            options: opts.clone(),
+            options: *opts,
             refine,
         };
         job.check()?;

@@ -40,7 +40,7 @@ struct Output<'a> {
 
 /// Run on a gear train.
 pub fn run(
-    case_path: &PathBuf,
+    case_path: &std::path::Path,
     rpm: Option<Axis>,
     orders: Option<usize>,
     out: Option<PathBuf>,
