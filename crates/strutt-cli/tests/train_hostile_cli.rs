@@ -292,27 +292,25 @@ fn every_hostile_train_input_is_refused_by_name_and_writes_nothing() {
 /// train commands), reported to the lead engineer rather than fixed here.
 fn lead_area_attempts() -> Vec<Attempt> {
     vec![
-        // A torque of 1e300 N m is accepted (modes/floquet exit 0, response/preload exit 1
-        // with results written).
+        // A torque of 1e300 N m is refused naming its key (|T| ≤ 1e9 N m).
         Attempt {
             base: ROBOT,
             edits: vec![("torque = -380.0 ", "torque = 1e300 ")],
             args: "preload CASE --rpm 400:500:3 --no-charts --out OUT",
             needle: "`train.torque[0].torque`",
         },
-        // The map's progress directory under /dev/null: "invalid `/dev/null/.progress/map` =
-        // (block file) … Not a directory (os error 20)" instead of the output directory.
+        // An output directory that cannot be one is refused before any work, naming --out
+        // (it used to surface as the map's progress file under /dev/null).
         Attempt {
             base: ROBOT,
             edits: vec![],
             args: "map CASE --rpm 400:500:3 --no-plots --out /dev/null",
-            needle: "invalid output directory: /dev/null",
+            needle: "invalid `--out` = /dev/null",
         },
     ]
 }
 
 #[test]
-#[ignore = "lead's area ([train] linear paths): torque range unchecked; map --out /dev/null names its progress file"]
 fn hostile_train_inputs_in_the_lead_area() {
     let failures = check(&lead_area_attempts(), "l");
     assert!(failures.is_empty(), "{}", failures.join("\n"));

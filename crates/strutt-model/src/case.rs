@@ -156,7 +156,7 @@ impl Case {
         if file.train.is_some() {
             return Err(ModelError::Missing {
                 field: "[model] or [gear] table".into(),
-                hint: "this is a [train] case (a gear train); this command analyses a single mesh — the commands that take a [train] case are modes, floquet, response, map and preload".into(),
+                hint: "this is a [train] case (a gear train); this command analyses a single mesh — the commands that take a [train] case are modes, floquet, response, map, preload, campbell and study".into(),
             });
         }
         if file.drive.is_some() {

@@ -93,6 +93,7 @@ pub fn run(
     crate::common::ensure_finite(&doc)?;
     let text = to_json(&doc)?;
     let out = out.unwrap_or_else(|| crate::common::default_out_named(&case.name, "campbell"));
+    crate::common::check_out_dir(&out, "--out")?;
     let mut csv = String::from("kind,order,modes,meshes,rpm,excitation_hz,strength\n");
     for (kind, list) in [("forced", &forced), ("parametric", &parametric)] {
         for x in list.iter() {

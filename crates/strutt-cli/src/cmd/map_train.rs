@@ -223,6 +223,7 @@ pub fn run(a: TrainMapArgs) -> Result<u8, CliError> {
         .out
         .clone()
         .unwrap_or_else(|| crate::common::default_out_named(&case.name, "map"));
+    crate::common::check_out_dir(&out_dir, "--out")?;
     let range = match a.shard {
         Some(id) => strutt_study::batch::shard_rows(job.values.len(), id.k, id.n)?,
         None => 0..job.values.len(),

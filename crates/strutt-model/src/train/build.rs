@@ -583,7 +583,7 @@ impl TrainInput {
             torques.push(Torque {
                 name: t.name.clone(),
                 body: body_of(&bodies, &format!("{f}.body"), &t.body)?,
-                torque: check::finite(&format!("{f}.torque"), t.torque)?,
+                torque: torque_in_range(&format!("{f}.torque"), t.torque)?,
             });
         }
         let preload = match &self.preload {
@@ -671,7 +671,7 @@ fn add_entry(
     springs: &[Spring],
 ) -> Result<(), ModelError> {
     let f = format!("train.preload.pattern[{k}]");
-    let t = check::finite(&format!("{f}.torque"), e.torque)?;
+    let t = torque_in_range(&format!("{f}.torque"), e.torque)?;
     match (&e.body, &e.spring) {
         (Some(b), None) => {
             pattern[body_of(bodies, &format!("{f}.body"), b)?] += t;
@@ -815,5 +815,21 @@ impl GearTrain {
             speed_rpm: d.pinion_speed_rpm,
             period_revs: Ratio::new(1, d.pinion_teeth as u128).expect("teeth ≥ 1"),
         }
+    }
+}
+
+/// Largest external torque magnitude accepted (N m): far beyond any gear drive, low enough
+/// that forces, deflections and energies stay far inside the floating-point range.
+pub const MAX_TORQUE: f64 = 1e9;
+
+fn torque_in_range(field: &str, t: f64) -> Result<f64, ModelError> {
+    if t.is_finite() && t.abs() <= MAX_TORQUE {
+        Ok(t)
+    } else {
+        Err(ModelError::range(
+            field,
+            t,
+            format!("finite, |T| ≤ {MAX_TORQUE:e} N m"),
+        ))
     }
 }
