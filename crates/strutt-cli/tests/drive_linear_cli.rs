@@ -205,10 +205,11 @@ fn contact_loss_headline_is_the_nonlinear_orbit_and_simulate_warns_until_settled
         d.to_str().unwrap(),
         "--no-plots",
     ]);
-    assert_eq!(out.status.code(), Some(0));
-    let text = String::from_utf8_lossy(&out.stdout);
+    // Not settled is a failed check of the run: exit 1 (the one exit policy).
+    assert_eq!(out.status.code(), Some(1));
+    let text = String::from_utf8_lossy(&out.stderr);
     assert!(
-        text.contains("WARNING: not settled after 50 periods"),
+        text.contains("NOT settled after 50 periods"),
         "{text}"
     );
 }
