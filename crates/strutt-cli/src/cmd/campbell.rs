@@ -29,6 +29,17 @@ crossings it leaves out.
 Needs gear data (a [gear] table): Z1 and f_n. The speed range is --rpm, else the case's
 [margin] rpm_range, [frc] rpm_min/rpm_max, [sweep] rpm or [map] rpm.
 
+A gear train ([train] or [drive] case): the modes at mean stiffness in the static contact
+state against the input speed (--rpm, default [margin] rpm_range), every forced (n f_m = f_i)
+and parametric (n f_m = f_i + f_j) resonance up to --orders (default 8) of every mesh in the
+range, ranked by its first-order excitation (forced: the dynamic mesh deflection at
+resonance; parametric: r = ε / (2 sqrt(ζ_i ζ_j)), r > 1 opens the tongue) — the resonances of
+`strutt modes`. The chart draws the modes, the mesh-order lines of the 6 strongest forced
+resonances and marks the 10 strongest of each kind (parametric ones at half the exciting
+frequency, where n f_m / 2 meets the mode). Writes campbell.json (modes, forced, parametric,
+provenance), campbell.csv (kind, order, modes, meshes, rpm, excitation_hz, strength) and
+campbell.svg/.png.
+
 Writes into --out (default reports/out/<case>/campbell):
   campbell.json        modes, orders, crossings, excitation per order, ranking, provenance
   campbell.csv         one row per crossing: kind, order, mode, rpm, mesh_hz, hz, omega
@@ -37,7 +48,8 @@ Writes into --out (default reports/out/<case>/campbell):
 
 Examples:
   strutt campbell reports/cases/spur_19_87.toml
-  strutt campbell reports/cases/spur_19_87.toml --rpm 500:3000:101 --orders 20";
+  strutt campbell reports/cases/spur_19_87.toml --rpm 500:3000:101 --orders 20
+  strutt campbell reports/cases/robot_joint.toml";
 
 /// Campbell diagram: mesh orders against the natural frequency, with every forced and
 /// parametric resonance in the speed range.
