@@ -208,10 +208,7 @@ fn contact_loss_headline_is_the_nonlinear_orbit_and_simulate_warns_until_settled
     // Not settled is a failed check of the run: exit 1 (the one exit policy).
     assert_eq!(out.status.code(), Some(1));
     let text = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        text.contains("NOT settled after 50 periods"),
-        "{text}"
-    );
+    assert!(text.contains("NOT settled after 50 periods"), "{text}");
 }
 
 #[test]
