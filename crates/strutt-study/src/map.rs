@@ -9,7 +9,6 @@
 use crate::StudyError;
 use crate::case::TrainCase;
 use crate::floquet::floquet_error;
-use crate::speed::check_rpm;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use strutt_model::MeshStiffness;
@@ -469,9 +468,7 @@ impl MapJob {
                 return Err(ModelError::range("--rpm", w[1], "strictly increasing speeds").into());
             }
         }
-        for &r in rpm {
-            check_rpm(train, "--rpm", r)?;
-        }
+        crate::speed::check_rpms(train, "--rpm", rpm)?;
         let indices = resolve(train, &self.parameter, values)?;
         let base = FloquetSystem::new(train).map_err(|e| floquet_error(e, "--rpm"))?;
         // The work of the slowest speed bounds every row's (spring rows: checked per row).
@@ -531,7 +528,11 @@ pub fn map_rows(job: &MapJob, range: std::ops::Range<usize>) -> Result<Vec<MapRo
     // Each row is computed from its source row: itself, or on a symmetric drive its mirror
     // γ ↔ 1 − γ (the same multipliers, docs/theory.md §5.2), whichever comes first on the
     // axis — the same in a shard as in one run, so shards merge to the same bytes.
-    let source: Vec<usize> = range.clone().map(|iy| mirror_source(job, iy)).collect();
+    let symmetric = symmetric_drive(job);
+    let source: Vec<usize> = range
+        .clone()
+        .map(|iy| if symmetric { mirror_of(job, iy) } else { iy })
+        .collect();
     let mut sources: Vec<usize> = source.clone();
     sources.sort_unstable();
     sources.dedup();
@@ -622,15 +623,14 @@ pub fn map_rows(job: &MapJob, range: std::ops::Range<usize>) -> Result<Vec<MapRo
 /// Largest |γ_j − (1 − γ_i)| for two rows to be mirrors.
 const MIRROR_TOLERANCE: f64 = 1e-12;
 
-/// The row whose computation gives row `iy`: on a mesh-phase map of a symmetric two-mesh
-/// drive (equal pinions, equal springs, equal meshes, both closed at rest), the first row
-/// whose γ is 1 − γ_iy when it comes before `iy`; else `iy` itself.
-fn mirror_source(job: &MapJob, iy: usize) -> usize {
+/// Whether `job` is a mesh-phase map of a symmetric two-mesh drive (equal pinions, equal
+/// springs, equal meshes, both closed at rest), where ρ(γ) = ρ(1 − γ).
+fn symmetric_drive(job: &MapJob) -> bool {
     let t = &job.train;
     let MapParameter::MeshPhase { mesh } = &job.parameter else {
-        return iy;
+        return false;
     };
-    let symmetric = job.form == crate::case::CaseForm::Drive
+    job.form == crate::case::CaseForm::Drive
         && t.meshes.len() == 2
         && t.bodies.len() == 3
         && t.springs.len() == 2
@@ -645,10 +645,12 @@ fn mirror_source(job: &MapJob, iy: usize) -> usize {
         && t.meshes[0].r_p == t.meshes[1].r_p
         && t.meshes[0].r_g == t.meshes[1].r_g
         && strutt_model::train::statics::statics(t, t.preload_magnitude())
-            .is_ok_and(|st| st.engaged().iter().all(|e| *e));
-    if !symmetric {
-        return iy;
-    }
+            .is_ok_and(|st| st.engaged().iter().all(|e| *e))
+}
+
+/// On a symmetric drive, the row whose computation gives row `iy`: the first row whose γ is
+/// 1 − γ_iy when it comes before `iy`; else `iy` itself.
+fn mirror_of(job: &MapJob, iy: usize) -> usize {
     let want = 1.0 - job.values[iy];
     job.values[..iy]
         .iter()

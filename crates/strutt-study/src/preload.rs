@@ -8,7 +8,6 @@
 use crate::StudyError;
 use crate::case::TrainCase;
 use crate::floquet::floquet_error;
-use crate::speed::check_rpm;
 use serde::{Deserialize, Serialize};
 use strutt_model::error::ModelError;
 use strutt_train::floquet::{
@@ -132,9 +131,7 @@ pub fn preload_study(
             return Err(ModelError::range("--rpm", w[1], "strictly increasing speeds").into());
         }
     }
-    for &r in rpms {
-        check_rpm(train, "--rpm", r)?;
-    }
+    crate::speed::check_rpms(train, "--rpm", rpms)?;
     let opts = PreloadOptions::default();
     match phase {
         None => {

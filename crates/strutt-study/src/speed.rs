@@ -58,6 +58,20 @@ pub fn check_rpm(train: &GearTrain, field: &str, rpm: f64) -> Result<f64, StudyE
     Ok(rpm)
 }
 
+/// Check every speed of an axis as [`check_rpm`] does, the speed floor computed once: the
+/// first speed that fails gets [`check_rpm`]'s error.
+pub fn check_rpms(train: &GearTrain, field: &str, rpms: &[f64]) -> Result<(), StudyError> {
+    let (lo, hi) = RPM_RANGE;
+    let floor = speed_floor(train);
+    match rpms
+        .iter()
+        .find(|&&r| !(r.is_finite() && r >= lo && r <= hi && r >= floor))
+    {
+        Some(&r) => check_rpm(train, field, r).map(|_| ()),
+        None => Ok(()),
+    }
+}
+
 /// The operating speed: `given` (from `--rpm`, named `field`) or the case's `speed_rpm`.
 pub fn operating_rpm(
     train: &GearTrain,
